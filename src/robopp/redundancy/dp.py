@@ -78,26 +78,29 @@ def _viterbi(obj: np.ndarray, trans_ok, penalty: np.ndarray, twist: np.ndarray, 
         back = np.zeros((max(m - 1, 0), B, G), dtype=np.int8)
         reach = np.where(np.isfinite(score).any(axis=1), m, 0)
     else:
-        first, score, reach, back = resume[0], resume[1], resume[2].copy(), resume[3].copy()
+        first, score, reach, back = resume[0], resume[1].copy(), resume[2].copy(), resume[3].copy()
         back[first:] = 0
     cols = np.arange(G)
     cache = {}
+    live = np.flatnonzero(reach == m)          # a branch without a finite score keeps -inf and back 0
     for i in range(first, m - 1):
         if checkpoints is not None and i % _CHECKPOINT == 0:
             checkpoints[i] = (score.copy(), reach.copy())
-        if not (reach == m).any():
+        if not len(live):
             break
         t = int(twist[i])
         if t not in cache:
             cache[t] = (cols[:, None] - shifts[None, :] - t) % G
-        prev = score[:, cache[t]] - (0.0 if bottleneck else penalty[i][None, None, :])     # (B, G, S)
-        prev = np.where(trans_ok[i], prev, -np.inf)
-        arg = np.argmax(prev, axis=2)
-        back[i] = arg
-        best = np.max(prev, axis=2)                       # the value at arg
-        score = np.minimum(best, obj[i + 1]) if bottleneck else best + obj[i + 1]
-        died = (reach == m) & ~np.isfinite(score).any(axis=1)
-        reach[died] = i + 1
+        rows = slice(None) if len(live) == B else live
+        prev = score[rows][:, cache[t]] - (0.0 if bottleneck else penalty[i][None, None, :])     # (b, G, S)
+        prev = np.where(trans_ok[i][rows], prev, -np.inf)
+        back[i][rows] = np.argmax(prev, axis=2)
+        best = np.max(prev, axis=2)                       # the value at the argmax
+        score[rows] = np.minimum(best, obj[i + 1][rows]) if bottleneck else best + obj[i + 1][rows]
+        died = live[~np.isfinite(score[live]).any(axis=1)]
+        if len(died):
+            reach[died] = i + 1
+            live = np.flatnonzero(reach == m)
     return score, back, reach
 
 
@@ -195,10 +198,9 @@ def _grid_pass(prob, idx, grid, step_bound, shifts, twist, allowed, need_H, offs
         active = np.flatnonzero(ok.any(axis=(0, 1)))          # branches feasible somewhere here
         if len(active) == 0:
             continue
-        okb = np.moveaxis(ok[:, :, active], 2, 1)                            # (T + 1, b, G)
-        qjs = [np.ascontiguousarray(np.moveaxis(q[:, :, active, j], 2, 1)) for j in range(6)]
         tw_steps = twist[steps]
-        good = _step_transitions(okb, qjs, prob.wraps, step_bound[steps] + 1e-9, tw_steps, shifts, allowed[steps])
+        good = _chunk_transitions(prob, q[:, :, active], ok[:, :, active], step_bound[steps] + 1e-9, tw_steps,
+                                  shifts, allowed[steps])
         # rapids: no joint move whose midpoint swings far out of its corridor (the exact check is lazy,
         # in _solve_run; what is left outside gets via points, robopp.rapids)
         for t in np.flatnonzero(prob.rapid[idx[steps + 1]]):
@@ -214,19 +216,42 @@ def _grid_pass(prob, idx, grid, step_bound, shifts, twist, allowed, need_H, offs
 
 
 
-def _step_transitions(okb, qjs, wraps, limit, tw_steps, shifts, allowed) -> np.ndarray:
-    """Which cells may follow which between consecutive samples: (T, b, G, S) bool.
-
-    Cell g at step t + 1 may follow cell (g - shift - twist) mod G at step t when both are
-    feasible (``okb`` (T + 1, b, G)), the shift is ``allowed`` (T, S) and every joint (``qjs``: six
-    (T + 1, b, G) arrays [rad], ``wraps`` the joints compared the short way round) moves by at
-    most ``limit`` (T,) [rad]. The earlier sample's cells are read through a view of them
-    repeated along γ (no copies), the joint differences into one reused buffer.
-    """
+def _chunk_transitions(prob, q, ok, limit, tw_steps, shifts, allowed) -> np.ndarray:
+    """:func:`_step_transitions` of consecutive samples with poses q (T + 1, G, b, 6) [rad] and
+    feasibility ok (T + 1, G, b): (T, b, G, S) bool. A branch with feasible cells at both ends of
+    fewer than half the steps is compared on those steps alone (on the others no cell may follow any)."""
+    okb, qb = np.moveaxis(ok, 2, 1), np.moveaxis(q, 2, 1)               # (T + 1, b, G), (T + 1, b, G, 6)
     T, b, G = okb.shape[0] - 1, okb.shape[1], okb.shape[2]
+    live = okb[:-1].any(axis=2) & okb[1:].any(axis=2)                   # (T, b)
+    dense = live.mean(axis=0) >= 0.5
+    groups = [(np.arange(T), np.flatnonzero(dense))]
+    groups += [(np.flatnonzero(live[:, k]), np.array([k])) for k in np.flatnonzero(~dense & live.any(axis=0))]
+    good = np.zeros((T, b, G, len(shifts)), dtype=bool)
+    for steps, branches in groups:
+        if not len(branches):
+            continue
+        cells = np.ix_(steps, branches)
+        good[cells] = _step_transitions(
+            okb[:-1][cells], okb[1:][cells], [np.ascontiguousarray(qb[:-1][cells][..., j]) for j in range(6)],
+            [np.ascontiguousarray(qb[1:][cells][..., j]) for j in range(6)], prob.wraps, limit[steps],
+            tw_steps[steps], shifts, allowed[steps])
+    return good
+
+
+def _step_transitions(ok_from, ok_to, q_from, q_to, wraps, limit, tw_steps, shifts, allowed) -> np.ndarray:
+    """Which cells may follow which between pairs of samples: (T, b, G, S) bool.
+
+    Cell g of the later sample may follow cell (g - shift - twist) mod G of the earlier one
+    when both are feasible (``ok_from``, ``ok_to`` (T, b, G)), the shift is ``allowed`` (T, S)
+    and every joint (``q_from``, ``q_to``: six (T, b, G) arrays [rad] each, ``wraps`` the joints
+    compared the short way round) moves by at most ``limit`` (T,) [rad]. The earlier sample's
+    cells are read through a view of them repeated along γ (no copies), the joint differences
+    into one reused buffer.
+    """
+    T, b, G = ok_from.shape
     good = np.empty((T, b, G, len(shifts)), dtype=bool)
-    ok_rep = np.concatenate([okb[:-1], okb[:-1]], axis=2)
-    q_rep = [np.concatenate([qj[:-1], qj[:-1]], axis=2) for qj in qjs]
+    ok_rep = np.concatenate([ok_from, ok_from], axis=2)
+    q_rep = [np.concatenate([qj, qj], axis=2) for qj in q_from]
     for tw in np.unique(tw_steps):
         r = slice(None) if (tw_steps == tw).all() else np.flatnonzero(tw_steps == tw)
         lim = limit[r][:, None, None]
@@ -235,7 +260,7 @@ def _step_transitions(okb, qjs, wraps, limit, tw_steps, shifts, allowed) -> np.n
         for si, sh in enumerate(shifts):
             start = G - int(sh + tw) % G                       # rolled by sh + tw along γ: [start, start + G)
             for j in range(6):                                  # one joint at a time: small temporaries
-                np.subtract(qjs[j][1:][r], q_rep[j][r, :, start:start + G], out=d)
+                np.subtract(q_to[j][r], q_rep[j][r, :, start:start + G], out=d)
                 if wraps[j]:
                     np.add(d, np.pi, out=d)
                     np.remainder(d, 2 * np.pi, out=d)
@@ -245,7 +270,7 @@ def _step_transitions(okb, qjs, wraps, limit, tw_steps, shifts, allowed) -> np.n
                     largest[...] = d
                 else:
                     np.maximum(largest, d, out=largest)        # NaN (an infeasible pose) stays NaN
-            good[r, :, :, si] = (ok_rep[r, :, start:start + G] & okb[1:][r] & allowed[r, si][:, None, None]
+            good[r, :, :, si] = (ok_rep[r, :, start:start + G] & ok_to[r] & allowed[r, si][:, None, None]
                                  & (largest <= lim))
     return good
 

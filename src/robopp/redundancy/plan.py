@@ -313,9 +313,10 @@ def _plan_fixed(prob, toolpath, plan: _Plan, grid, gamma_points, sample_spacing,
     cuts = np.flatnonzero(np.diff(toolpath.operation)) + 1
     for a, b in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [n]])):
         a, b = int(a), int(b)
-        pos = _fixed_branch(prob, toolpath, np.arange(a, b), gamma_points[a:b], prefer, by_stiffness=by_stiffness)
+        pos, poses = _fixed_branch(prob, toolpath, np.arange(a, b), gamma_points[a:b], prefer,
+                                   by_stiffness=by_stiffness)
         plan.bpos[a:b] = pos
-        qm, failure, swings = _fine(prob, a, b, plan.gamma[a:b], plan.bpos[a:b], q_prev)
+        qm, failure, swings = _fine(prob, a, b, plan.gamma[a:b], plan.bpos[a:b], q_prev, poses)
         if failure is not None and failure[0] != "rapid":
             raise _fine_error(prob, toolpath, a, qm, failure, plan.gamma, plan.bpos, "fixed")
         plan.warnings += _swing_warnings(prob, toolpath, qm, a, swings)
@@ -437,8 +438,9 @@ def _selection(profile, toolpath, prob, z_user, plan: _Plan, feed, grid, objecti
         map_H=np.concatenate(plan.map_H) if have_map else np.zeros((0, len(grid))))
 
 
-def _fixed_branch(prob, toolpath, pts, gamma, prefer=None, *, by_stiffness: bool = False) -> int:
-    """Position in prob.branches of the branch kept along one operation at the fixed γ (m,) [rad].
+def _fixed_branch(prob, toolpath, pts, gamma, prefer=None, *, by_stiffness: bool = False):
+    """Position in prob.branches of the branch kept along one operation at the fixed γ (m,) [rad],
+    and its poses there: (q (m, 6), feasible (m,)).
 
     ``prefer`` (the branch of the operation before) when it is feasible at every point of the
     operation; else, of the branches that are, the stiffest along ``prob.r`` (summed index H)
@@ -455,7 +457,7 @@ def _fixed_branch(prob, toolpath, pts, gamma, prefer=None, *, by_stiffness: bool
         order = np.concatenate([[prefer], order[order != prefer]])
     for pos in order:
         if ok[:, pos].all():
-            return int(pos)
+            return int(pos), (q[:, 0, pos], ok[:, pos])
     pos = int(max(order, key=lambda p_: ok[:, p_].sum()))
     bad = pts[~ok[:, pos]]
     i = int(bad[0])

@@ -81,19 +81,24 @@ def _step_violations(q: np.ndarray, bound: np.ndarray) -> np.ndarray:
 
 
 
-def _fine(prob, a, b, gamma, bpos, q_prev):
+def _fine(prob, a, b, gamma, bpos, q_prev, poses=None):
     """Poses at every point of the run [a, b) for γ (n_run,) and branch positions (n_run,).
+
+    ``poses``: (q (n_run, 6), ok (n_run,)) of :func:`robopp.redundancy.problem._evaluate` at those γ
+    and branches, when the caller has them (the same values: they are not computed again).
 
     Returns (q (n_run, 6) on the turns the robot runs, failure, swings) with failure None or
     one of ("pose", bad point indices), ("turns", (joint, sentence)), ("step", run-relative indices),
     ("rapid", point indices of rapids inside the run whose joint move leaves the corridor);
     swings: (point index, joint) of rapids where a wrapping joint must change turn.
     """
-    used, column = np.unique(bpos, return_inverse=True)     # only the branches the run is on
-    q, ok, _, _ = _evaluate(replace(prob, branches=prob.branches[used]), np.arange(a, b), gamma[:, None],
-                            need_H=False)
-    r = np.arange(b - a)
-    qm, okm = q[r, 0, column], ok[r, 0, column]
+    if poses is None:
+        used, column = np.unique(bpos, return_inverse=True)     # only the branches the run is on
+        q, ok, _, _ = _evaluate(replace(prob, branches=prob.branches[used]), np.arange(a, b), gamma[:, None],
+                                need_H=False)
+        r = np.arange(b - a)
+        poses = q[r, 0, column], ok[r, 0, column]
+    qm, okm = poses
     if not okm.all():
         return qm, ("pose", a + np.flatnonzero(~okm)), []
     qm, problem, swings = _resolve_turns(prob, qm, q_prev, np.flatnonzero(prob.rapid[a:b]))
