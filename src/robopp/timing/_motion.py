@@ -20,7 +20,7 @@ told is the chord speed, and the replayed TCP speed never exceeds the feed.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import ClampWarning, TimingError
@@ -75,7 +75,8 @@ class Timing:
     sd : ndarray, shape (k,)
         ds/dt [m/s]; 0 at both ends.
     q : ndarray, shape (k, 6)
-        Joint positions [rad].
+        Joint positions [rad]. For a run without zero-length or split moves, a view of the
+        ``q`` given to :func:`time_motion` (no copy).
     dq : ndarray, shape (k, 6)
         Joint speed [rad/s], the larger of the two moves that meet at each waypoint.
     tcp_speed : ndarray, shape (k,)
@@ -177,8 +178,6 @@ def time_motion(profile, q, kind, feed, *, T_flange_tcp=None, tcp_acc_max: float
     ClampWarning
         When a feed is above the robot's TCP speed limit (the limit is used).
     """
-    from ..robot.cell import tcp_positions
-
     q = np.asarray(q, dtype=float)
     kind = np.asarray(kind)
     feed = np.asarray(feed, dtype=float)
@@ -190,21 +189,16 @@ def time_motion(profile, q, kind, feed, *, T_flange_tcp=None, tcp_acc_max: float
     ddq_max = np.asarray(profile.ddq_max, dtype=float)
     _check_input(q, kind, feed, dq_max, ddq_max, profile.tcp_speed_max, places)
     T_flange_tcp = profile.T_flange_tcp if T_flange_tcp is None else np.asarray(T_flange_tcp, dtype=float)
-    p_tcp = tcp_positions(profile.kinematics, q, T_flange_tcp) if n else np.zeros((0, 3))
+    motion = _Motion(q=q, feed=feed, kinematics=profile.kinematics, T_flange_tcp=T_flange_tcp,
+                     tcp_speed_max=profile.tcp_speed_max, constraints=_run_constraints(profile, tcp_acc_max),
+                     places=places)
 
     is_feed = kind == MotionKind.FEED
     segment_time, segment_speed = _time_rapids(q, is_feed, feed, dq_max, ddq_max, places)
-    constraints = _run_constraints(profile, tcp_acc_max)
-    run_data = []
-    for first, last in _feed_runs(is_feed):
-        run = _time_feed_run(first, last, q, p_tcp, feed, constraints, profile.tcp_speed_max, places,
-                             segment_time, segment_speed)
-        if run is not None:
-            run_data.append(run)
-
+    timed = [run for first, last in _feed_runs(is_feed)
+             if (run := _time_feed_run(first, last, motion, segment_time, segment_speed)) is not None]
     t = np.cumsum(segment_time)
-    runs = tuple(_run_timing(nodes, grid, path, sd, t_grid + t[nodes[0]])
-                 for nodes, grid, path, sd, t_grid in run_data)
+    runs = tuple(replace(run, t=run.t + t[run.points[0]]) for run in timed)
     return MotionTiming(segment_speed=segment_speed, segment_time=segment_time, t=t,
                         cycle_time=float(t[-1]) if n else 0.0, runs=runs, dq_max=dq_max)
 
@@ -238,32 +232,56 @@ def _run_constraints(profile, tcp_acc_max: float | None) -> list:
     return constraints
 
 
-def _time_feed_run(first: int, last: int, q, p_tcp, feed, constraints, tcp_speed_max: float, places,
-                   segment_time: np.ndarray, segment_speed: np.ndarray):
+@dataclass(frozen=True, slots=True)
+class _Motion:
+    """What the feed runs of a motion are timed from."""
+
+    q: np.ndarray               # (n, 6) joint positions [rad]
+    feed: np.ndarray            # (n,) programmed feed [m/s]
+    kinematics: object          # the profile's kinematics
+    T_flange_tcp: np.ndarray    # (4, 4) TCP in the flange frame [m]
+    tcp_speed_max: float        # [m/s]
+    constraints: list           # toppra constraints (_run_constraints)
+    places: tuple               # (source lines, operation names) for messages
+
+
+def _time_feed_run(first: int, last: int, motion: _Motion, segment_time: np.ndarray,
+                   segment_speed: np.ndarray) -> Timing | None:
     """Time the feed moves ``first..last`` (from rest at point ``first - 1`` to rest at
     ``last``) with toppra; writes their ``segment_time`` [s] and ``segment_speed`` [m/s] in
-    place and returns ``(nodes, grid, path, sd, t_grid)`` for :func:`_run_timing`, or None
-    when the run does not move (every step below :data:`MIN_STEP`)."""
-    where = _where(first - 1, last, places, "feed run")
-    nodes = np.arange(first - 1, last + 1)
-    step = np.maximum(np.linalg.norm(np.diff(p_tcp[nodes], axis=0), axis=1),
-                      JOINT_LENGTH_SCALE * np.max(np.abs(np.diff(q[nodes], axis=0)), axis=1))
-    keep = np.concatenate(([True], step >= MIN_STEP))
-    if keep.sum() < 2:
+    place and returns the run's :class:`Timing` with ``t`` from the start of the run, or None
+    when the run does not move (every step below :data:`MIN_STEP`).
+
+    Everything here is built for this run alone (its TCP positions, its grid and joint path)
+    and freed with it; only the Timing is kept.
+    """
+    from ..robot.cell import tcp_positions
+
+    where = _where(first - 1, last, motion.places, "feed run")
+    q = motion.q[first - 1:last + 1]
+    p = np.ascontiguousarray(tcp_positions(motion.kinematics, q, motion.T_flange_tcp))
+    step = np.maximum(np.linalg.norm(np.diff(p, axis=0), axis=1),
+                      JOINT_LENGTH_SCALE * np.max(np.abs(np.diff(q, axis=0)), axis=1))
+    moves = step >= MIN_STEP
+    if not moves.any():
         return None
-    nodes = nodes[keep]
-    grid = _subdivide(q[nodes], p_tcp[nodes], feed[nodes[1:]], step[keep[1:]])
+    nodes = np.arange(first - 1, last + 1)
+    if not moves.all():                 # leave out the zero-length moves
+        keep = np.concatenate(([True], moves))
+        nodes, q, p, step = nodes[keep], q[keep], p[keep], step[moves]
+    feed = motion.feed[nodes[1:]]
+    grid = _subdivide(q, p, feed, step)
     path = joint_path(grid.q, grid.p, grid.feed)
-    sd = parametrize(path, constraints, segment=where)
-    _check_stall(sd, path, nodes[grid.move + 1], constraints, where)
+    sd = parametrize(path, motion.constraints, segment=where)
+    _check_stall(sd, path, nodes[grid.move + 1], motion.constraints, where)
     t_grid = np.concatenate(([0.0], np.cumsum(2 * np.diff(path.s) / (sd[1:] + sd[:-1]))))
     dt = np.diff(t_grid[grid.node])
-    length = np.linalg.norm(np.diff(p_tcp[nodes], axis=0), axis=1)
-    v_feed = np.minimum(feed[nodes[1:]], tcp_speed_max)
+    length = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    v_feed = np.minimum(feed, motion.tcp_speed_max)
     # never faster than toppra's time: a move that turns the tool over a few µm keeps its duration
     segment_speed[nodes[1:]] = np.minimum(np.maximum(length, MIN_CHORD) / dt, v_feed)
     segment_time[nodes[1:]] = np.maximum(dt, feed_duration(length, segment_speed[nodes[1:]]))
-    return nodes, grid, path, sd, t_grid
+    return _run_timing(nodes, grid, path, sd, t_grid)
 
 
 def _check_input(q, kind, feed, dq_max, ddq_max, tcp_speed_max, places) -> None:
@@ -350,11 +368,15 @@ def _subdivide(q, p, feed, step) -> _Grid:
     """Split each move into ``ceil(step / MAX_STAGE)`` equal pieces (at least 2 in all).
 
     The controller moves linearly along a move, so the pieces add grid points without
-    changing the path; toppra can then accelerate, cruise and brake within a long move.
+    changing the path; toppra can then accelerate, cruise and brake within a long move. When
+    no move is split the grid is the waypoints themselves (``q``, ``p`` and ``feed``, not copies).
     """
     pieces = np.clip(np.ceil(step / MAX_STAGE), 1, MAX_PIECES).astype(int)
     if pieces.sum() < 2:
         pieces[0] = 2
+    if pieces.max() == 1:
+        index = np.arange(len(q))
+        return _Grid(q=q, p=p, feed=feed, move=index[:-1], node=index)
     move = np.repeat(np.arange(len(pieces)), pieces)
     w = (np.arange(len(move)) - np.repeat(np.cumsum(pieces) - pieces, pieces)) / pieces[move]
     q_grid = np.vstack((q[move] + w[:, None] * (q[move + 1] - q[move]), q[-1:]))
