@@ -343,18 +343,16 @@ def render_checked(program: RobotProgram, profile, suffix: str, toolpath: Toolpa
     ProgramCheckError
         The rendered program fails its own check (it must not be written).
     """
-    from robopp.emit import render_unambiguous
+    from robopp.emit import recommented, render_unambiguous
     from robopp.verify import check_rendered
 
     emitter = program_emitter(profile, suffix)
-    render_options = emitter.render_options(options)
-    files = render_unambiguous(emitter, program, profile, max_points=options.max_points, created=created,
-                               **render_options)
+    render_options = {"max_points": options.max_points, "created": created, **emitter.render_options(options)}
+    files = render_unambiguous(emitter, program, profile, **render_options)
     checked = check_rendered(files, suffix, profile, toolpath=toolpath, limits=options.limits)
     if f"{checked.cycle_time:.1f}" != f"{program.cycle_time:.1f}":
         program = replace(program, comments=comments(checked.cycle_time), cycle_time=checked.cycle_time)
-        files = render_unambiguous(emitter, program, profile, max_points=options.max_points, created=created,
-                                   **render_options)
+        files = recommented(emitter, files, program, profile, **render_options)
     return files, program, checked
 
 

@@ -34,6 +34,10 @@ class ProgramMotion:
         TCP poses in the user frame [m].
     kind : ndarray, shape (n,)
         MotionKind of each instruction.
+    T_base_tcp : ndarray, shape (n, 4, 4), or None
+        TCP poses in the robot base frame [m] of ``q`` with the profile's tool
+        (``fk(q) @ profile.T_flange_tcp``): what the replay of the program's speeds times its
+        moves with (:func:`robopp.timing.replay_speeds`); None: the replay computes them.
     """
 
     reads: tuple
@@ -41,6 +45,7 @@ class ProgramMotion:
     q: np.ndarray
     T_user_tcp: np.ndarray
     kind: np.ndarray
+    T_base_tcp: np.ndarray | None = None
 
 
 def read_program_files(path: Path, profile, *, T_base_user=None, T_flange_tcp=None, frames=None) -> ProgramMotion:
@@ -59,7 +64,7 @@ def read_program_files(path: Path, profile, *, T_base_user=None, T_flange_tcp=No
         A file that does not read, a called program that is missing, a position in a user
         frame or with a tool whose values are not known.
     """
-    from robopp.emit import cell_frames, get_emitter, joints_from_read, poses_from_read
+    from robopp.emit import cell_frames, get_emitter
 
     path = Path(path)
     emitter = get_emitter(path.suffix)
@@ -84,11 +89,23 @@ def read_program_files(path: Path, profile, *, T_base_user=None, T_flange_tcp=No
     moving = [r for r in reads if r.n_points]
     if frames is None:
         frames = cell_frames(profile, T_base_user=T_base_user, T_flange_tcp=T_flange_tcp)
-    q = np.concatenate([joints_from_read(profile, r, frames=frames) for r in moving]) if moving else np.zeros((0, 6))
-    poses = np.concatenate([poses_from_read(profile, r, frames=frames)
-                            for r in moving]) if moving else np.zeros((0, 4, 4))
+    motion = [_read_motion(profile, r, frames) for r in moving]
+    q, poses, T_base_tcp = ((np.concatenate(column) for column in zip(*motion)) if motion else
+                            (np.zeros((0, 6)), np.zeros((0, 4, 4)), np.zeros((0, 4, 4))))
     kind = np.concatenate([r.kind for r in moving]) if moving else np.zeros(0, dtype=np.int8)
-    return ProgramMotion(tuple(reads), tuple(files), q, poses, kind)
+    return ProgramMotion(tuple(reads), tuple(files), q, poses, kind, T_base_tcp)
+
+
+def _read_motion(profile, read, frames) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One file's (n, 6) joints [rad], (n, 4, 4) TCP poses in the workpiece frame and in the base frame
+    [m] (see :class:`ProgramMotion`), through one forward kinematics of its joints."""
+    from robopp.emit import joints_from_read, poses_from_read
+    from robopp.robot.kinematics import fk
+
+    q = joints_from_read(profile, read, frames=frames)
+    T_base_flange = np.asarray(fk(profile.kinematics, q)).reshape(-1, 4, 4)
+    T_user_tcp = poses_from_read(profile, read, frames=frames, T_base_flange=T_base_flange)
+    return q, T_user_tcp, T_base_flange @ np.asarray(profile.T_flange_tcp, float)
 
 
 def deviation_from_toolpath(T_user_tcp: np.ndarray, toolpath: Toolpath) -> tuple[np.ndarray, np.ndarray]:

@@ -20,11 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robopp.emit._common import Emitter, ReadProgram, render_unambiguous, write_program
+from robopp.emit._common import Emitter, ReadProgram, recommented, render_unambiguous, write_program
 from robopp.errors import ParseError, RobotppError
 from robopp.registry import entry_points
 
-__all__ = ["Emitter", "ReadProgram", "write_program", "render_unambiguous", "get_emitter", "emitters", "EMITTERS",
+__all__ = ["Emitter", "ReadProgram", "write_program", "render_unambiguous", "recommented", "get_emitter", "emitters", "EMITTERS",
            "controllers", "emitter_for", "render_jbi", "read_jbi", "render_ls", "read_ls", "render_krl", "read_krl", "joints_from_read", "poses_from_read", "CellFrames",
            "cell_frames"]
 
@@ -171,31 +171,28 @@ def _frames_per_point(read: ReadProgram, frames: CellFrames) -> tuple[np.ndarray
     ------
     ParseError
         A point in a user frame or with a tool whose values are not known (names the file,
-        the line and the option that gives them).
+        the line and the option that gives them; the first such point, its user frame before
+        its tool).
     """
     n = read.n_points
-    kinds = read.kinds()
-    frames = CellFrames(frames.T_base_workpiece, {**frames.user, **read.frame_values},
-                        {**frames.tool, **read.tool_values})
-    frame_no = np.full(n, -1) if read.frames is None else np.asarray(read.frames)
-    tool_no = np.full(n, -1) if read.tools is None else np.asarray(read.tools)
+    user = {**frames.user, **read.frame_values, -2: frames.T_base_workpiece}
+    tool = {**frames.tool, **read.tool_values}
+    frame_no = np.full(n, -1) if read.frames is None else np.asarray(read.frames).astype(int)
+    tool_no = np.full(n, -1) if read.tools is None else np.asarray(read.tools).astype(int)
     if read.frames is None:                      # a reader without numbers: the cell throughout
-        frame_no = np.where(kinds == "cartesian", -2, -1)
-    lines = read.position_lines if read.position_lines is not None else read.lines
-    T_user = np.empty((n, 4, 4))
-    T_tool = np.empty((n, 4, 4))
-    for i in range(n):
-        f = int(frame_no[i])
-        if f == -2:
-            T_user[i] = frames.T_base_workpiece
-        elif f in frames.user:
-            T_user[i] = frames.user[f]
-        else:
-            raise _unknown(read, lines, i, "user frame", f, "--user-frame", "in the robot's base frame")
-        t = int(tool_no[i])
-        if t not in frames.tool:
-            raise _unknown(read, lines, i, "tool", t, "--tool-frame", "in the flange frame")
-        T_tool[i] = frames.tool[t]
+        frame_no = np.where(read.kinds() == "cartesian", -2, -1)        # -2: the workpiece frame
+    frame_keys, frame_at = np.unique(frame_no, return_inverse=True)
+    tool_keys, tool_at = np.unique(tool_no, return_inverse=True)
+    unknown_frame = ~np.isin(frame_no, [k for k in frame_keys.tolist() if k in user])
+    unknown_tool = ~np.isin(tool_no, [k for k in tool_keys.tolist() if k in tool])
+    if unknown_frame.any() or unknown_tool.any():
+        lines = read.position_lines if read.position_lines is not None else read.lines
+        i = int(np.flatnonzero(unknown_frame | unknown_tool)[0])
+        if unknown_frame[i]:
+            raise _unknown(read, lines, i, "user frame", int(frame_no[i]), "--user-frame", "in the robot's base frame")
+        raise _unknown(read, lines, i, "tool", int(tool_no[i]), "--tool-frame", "in the flange frame")
+    T_user = np.array([user[k] for k in frame_keys.tolist()], dtype=float).reshape(-1, 4, 4)[frame_at.reshape(-1)]
+    T_tool = np.array([tool[k] for k in tool_keys.tolist()], dtype=float).reshape(-1, 4, 4)[tool_at.reshape(-1)]
     return T_user, T_tool
 
 
@@ -292,11 +289,13 @@ def _warn_turn_boundaries(profile, read: ReadProgram, index: np.ndarray, q: np.n
 
 
 def poses_from_read(profile, read: ReadProgram, *, T_base_user=None, T_flange_tcp=None,
-                    frames: CellFrames | None = None) -> np.ndarray:
+                    frames: CellFrames | None = None, T_base_flange: np.ndarray | None = None) -> np.ndarray:
     """TCP poses of a read program in the workpiece frame.
 
     Parameters are as for :func:`joints_from_read`; joint and pulse positions go through
     the forward kinematics with their tool, Cartesian ones through their user frame.
+    ``T_base_flange`` (n, 4, 4) [m]: the flange poses of the joints of every point
+    (``fk`` of :func:`joints_from_read`), when the caller has them already.
 
     Returns
     -------
@@ -315,10 +314,14 @@ def poses_from_read(profile, read: ReadProgram, *, T_base_user=None, T_flange_tc
     if cart.any():
         T[cart] = T_work_base @ T_user[cart] @ _taught_poses(read.xyzwpr[cart])
     if (~cart).any():
-        from robopp.robot.kinematics import fk
+        if T_base_flange is None:
+            from robopp.robot.kinematics import fk
 
-        q = joints_from_read(profile, read, frames=frames)[~cart]
-        T[~cart] = T_work_base @ np.asarray(fk(profile.kinematics, q)).reshape(-1, 4, 4) @ T_tool[~cart]
+            q = joints_from_read(profile, read, frames=frames)[~cart]
+            flange = np.asarray(fk(profile.kinematics, q)).reshape(-1, 4, 4)
+        else:
+            flange = np.asarray(T_base_flange, dtype=float)[~cart]
+        T[~cart] = T_work_base @ flange @ T_tool[~cart]
     return T
 
 

@@ -19,7 +19,7 @@ from robopp.errors import ClampWarning, EmitError, ProfileError, RobotppError, R
 from robopp.fileio import write_files_atomic
 from robopp.toolpath import MotionKind
 
-__all__ = ["Emitter", "ReadProgram", "SpeedUnit", "WrittenSpeeds", "write_program", "render_unambiguous"]
+__all__ = ["Emitter", "ReadProgram", "SpeedUnit", "WrittenSpeeds", "write_program", "render_unambiguous", "recommented"]
 
 #: Date written when the caller gives no ``created`` (rendering never reads the clock).
 NO_DATE = datetime(2000, 1, 1, 0, 0, 0)
@@ -208,6 +208,13 @@ class Emitter:
     upper_suffix : bool
         The controller's files are ``NAME.JBI``, ``NAME.LS`` (True); False: ``NAME.src`` with its
         ``NAME.dat`` (KRL). The name is always the program's own (:meth:`file_name`).
+    recomment : callable, optional
+        ``recomment(files, program, profile, *, max_points=None, created=None, **options)
+        -> dict[str, str] | None``: what ``render`` writes for ``program``, from the ``files`` it
+        wrote with the same options for a program that differs from ``program`` in its comments
+        alone: the files that hold the comments rendered again (the main program of calls of a
+        split program), the others kept; None where every file holds them (render again). Used
+        by :func:`recommented`. None: always render again.
     """
 
     suffix: str
@@ -232,6 +239,7 @@ class Emitter:
     reading_notes: Callable | None = None
     default_robot: str | None = None
     upper_suffix: bool = True
+    recomment: Callable | None = None
 
     def name_max(self, profile) -> int | None:
         """Longest program name of this format for ``profile``: its ``name_setting``, or that of the
@@ -321,6 +329,19 @@ def render_unambiguous(emitter: Emitter, program, profile, **options) -> dict[st
         warnings.warn(f"wrote joint positions instead of Cartesian ones: {error.limit.split(';')[0]}",
                       RobotppWarning, stacklevel=2)
         return emitter.render(program, profile, **{**options, **emitter.joint_positions})
+
+
+def recommented(emitter: Emitter, files: dict[str, str], program, profile, **options) -> dict[str, str]:
+    """:func:`render_unambiguous` of ``program``, from the ``files`` it gave with the same ``options``
+    for a program that differs from ``program`` in its comments alone (a new cycle time in the
+    header): only the files that hold the comments are rendered again where the emitter says which
+    (:attr:`Emitter.recomment`; a main program of calls holds no position, so the joint positions
+    :func:`render_unambiguous` may have fallen back to do not change it), else all of them."""
+    if emitter.recomment is not None:
+        again = emitter.recomment(files, program, profile, **options)
+        if again is not None:
+            return again
+    return render_unambiguous(emitter, program, profile, **options)
 
 
 def newline_of(profile) -> str:

@@ -72,7 +72,7 @@ from robopp.emit.config import (RCONF_READ_FIELDS, check_turn_boundaries, check_
 from robopp.errors import EmitError, ParseError
 from robopp.toolpath import MotionKind
 
-__all__ = ["render_jbi", "read_jbi", "written_speed", "written_duration", "feed_units", "linear_speed_unit",
+__all__ = ["render_jbi", "recomment_jbi", "read_jbi", "written_speed", "written_duration", "feed_units", "linear_speed_unit",
            "LINEAR_SPEED_UNITS", "lint_jbi", "EMITTER"]
 
 CONTROLLER = "yaskawa"
@@ -285,37 +285,71 @@ def render_jbi(program, profile, *, cartesian: bool = False, max_points: int | N
     UnverifiedValueWarning
         The profile's pulses per degree are unverified (pulse jobs).
     """
-    if profile.controller != CONTROLLER:
-        raise EmitError(CONTROLLER, f"profile '{profile.name}' is for a {profile.controller} controller", profile.name)
+    name_max, max_points = _job_limits(program, profile, max_points)
+    chunks = split_points(program.kind, max_points, program.source_line)
+    main, parts = page_names(program.name, CONTROLLER, len(chunks), max_len=name_max)
     created = created or NO_DATE
-    name_max = int_setting(profile, "job_name_max", 1, 32)
-    max_points = max_points if max_points is not None else int_setting(profile, "max_points", 1, POSITION_INDEX_MAX + 1)
-    if not 1 <= max_points <= POSITION_INDEX_MAX + 1:
-        raise EmitError(CONTROLLER, f"max_points must be in [1, {POSITION_INDEX_MAX + 1}]", max_points)
     level = int_setting(profile, "position_level", 0, 8)
     user = int_setting(profile, "user_frame", 0, 63)
     tool = int_setting(profile, "tool", 0, 63)
-    n = program.n_points
-    if n == 0:
-        raise EmitError(CONTROLLER, "a job needs at least one position", 0)
-    chunks = split_points(program.kind, max_points, program.source_line)
-    main, parts = page_names(program.name, CONTROLLER, len(chunks), max_len=name_max)
-    comments = [f"'{ascii_text(c, COMMENT_MAX, 'comment')}" for c in program.comments]
+    comments = _comment_lines(program)
     motions = _motion_lines(program.kind, _written(program, profile, cartesian), feed_units(profile), level)
 
     jobs: dict[str, str] = {}
     if not parts:
         body = comments + motions(chunks[0])
-        jobs[main] = _job(main, _position_lines(program, profile, chunks[0], cartesian, user, tool), n,
-                          body, created, cartesian, user)
+        jobs[main] = _job(main, _position_lines(program, profile, chunks[0], cartesian, user, tool),
+                          program.n_points, body, created, cartesian, user)
         return jobs
-    jobs[main] = _job(main, [], 0, comments + [f"CALL JOB:{p}" for p in parts], created, cartesian, user)
+    jobs[main] = _main_job(main, parts, comments, created, cartesian, user)
     for number, (part, index) in enumerate(zip(parts, chunks), start=1):
         body = [f"'{line}" for line in part_mark(number, len(parts), main, COMMENT_MAX)]
         body += motions(index)
         jobs[part] = _job(part, _position_lines(program, profile, index, cartesian, user, tool), len(index),
                           body, created, cartesian, user)
     return jobs
+
+
+def _job_limits(program, profile, max_points: int | None) -> tuple[int, int]:
+    """The longest job name and the positions per job (``max_points``, else the profile's); refused
+    for another controller, a ``max_points`` out of range, a program without points."""
+    if profile.controller != CONTROLLER:
+        raise EmitError(CONTROLLER, f"profile '{profile.name}' is for a {profile.controller} controller", profile.name)
+    name_max = int_setting(profile, "job_name_max", 1, 32)
+    max_points = max_points if max_points is not None else int_setting(profile, "max_points", 1, POSITION_INDEX_MAX + 1)
+    if not 1 <= max_points <= POSITION_INDEX_MAX + 1:
+        raise EmitError(CONTROLLER, f"max_points must be in [1, {POSITION_INDEX_MAX + 1}]", max_points)
+    if program.n_points == 0:
+        raise EmitError(CONTROLLER, "a job needs at least one position", 0)
+    return name_max, max_points
+
+
+def _comment_lines(program) -> list[str]:
+    """The program's comments as ``'`` lines, each cut to :data:`COMMENT_MAX` characters (with a warning)."""
+    return [f"'{ascii_text(c, COMMENT_MAX, 'comment')}" for c in program.comments]
+
+
+def _main_job(main: str, parts: list[str], comments: list[str], created: datetime, cartesian: bool, user: int) -> str:
+    """The main job of a program split into ``parts``: its comment lines and a CALL of each part."""
+    return _job(main, [], 0, comments + [f"CALL JOB:{p}" for p in parts], created, cartesian, user)
+
+
+def recomment_jbi(files: dict[str, str], program, profile, *, cartesian: bool = False,
+                  max_points: int | None = None, created: datetime | None = None) -> dict[str, str] | None:
+    """The jobs :func:`render_jbi` writes for ``program``, from ``files``: its jobs for a program
+    that differs from ``program`` in its comments alone, rendered with the same options.
+
+    Only the main job of a split program holds the comments: it is rendered again, the parts are
+    kept. None for a program in one job (render it again).
+    """
+    name_max, max_points = _job_limits(program, profile, max_points)
+    chunks = split_points(program.kind, max_points, program.source_line)
+    main, parts = page_names(program.name, CONTROLLER, len(chunks), max_len=name_max)
+    if not parts:
+        return None
+    user = int_setting(profile, "user_frame", 0, 63)
+    return {main: _main_job(main, parts, _comment_lines(program), created or NO_DATE, cartesian, user),
+            **{name: text for name, text in files.items() if name != main}}
 
 
 # ----------------------------------------------------------------------------- reading
@@ -752,7 +786,7 @@ def _match_config(profile, q_branches, ok, config):
     return joints_matching_rconf(profile, q_branches, ok, config)
 
 
-EMITTER = Emitter(suffix="jbi", controller=CONTROLLER, render=render_jbi, read=read_jbi,
+EMITTER = Emitter(suffix="jbi", controller=CONTROLLER, render=render_jbi, read=read_jbi, recomment=recomment_jbi,
                   written_speed=written_speed, joint_positions={"cartesian": False},
                   written_duration=written_duration,
                   read_options=lambda profile: {"speed_unit": linear_speed_unit(profile)}, lint=lint_jbi,

@@ -77,7 +77,7 @@ from robopp.emit.config import check_turn_boundaries
 from robopp.errors import EmitError, ParseError, ProfileError
 from robopp.toolpath import MotionKind
 
-__all__ = ["render_krl", "read_krl", "written_speed", "written_duration", "lint_krl", "status_turn_from_joints",
+__all__ = ["render_krl", "recomment_krl", "read_krl", "written_speed", "written_duration", "lint_krl", "status_turn_from_joints",
            "joints_matching_status_turn", "feed_units", "RAPID_UNIT", "EMITTER"]
 
 CONTROLLER = "kuka"
@@ -355,10 +355,7 @@ def render_krl(program, profile, *, joints: bool = False, max_points: int | None
     del created     # rendering is pure; KRL modules have no date field
     if profile.controller != CONTROLLER:
         raise EmitError(CONTROLLER, f"profile '{profile.name}' is for a {profile.controller} controller", profile.name)
-    name_max = int_setting(profile, "program_name_max", 1, 24)
-    max_points = max_points if max_points is not None else int_setting(profile, "max_points", 1, 100_000)
-    if max_points < 1:
-        raise EmitError(CONTROLLER, "max_points must be at least 1", max_points)
+    name_max, max_points = _program_limits(profile, max_points)
     cdis = profile.setting("cdis_mm")
     if isinstance(cdis, bool) or not isinstance(cdis, (int, float)) or not 0.0 <= cdis <= 1000.0:
         raise ProfileError(profile.source, "controller_settings.cdis_mm",
@@ -367,7 +364,7 @@ def render_krl(program, profile, *, joints: bool = False, max_points: int | None
         raise EmitError(CONTROLLER, "a program needs at least one position", 0)
     chunks = split_points(program.kind, max_points, program.source_line)
     main, parts = page_names(program.name, CONTROLLER, len(chunks), max_len=name_max)
-    comments = [f";{ascii_text(c, COMMENT_MAX, 'comment')}" for c in program.comments]
+    comments = _comment_lines(program)
     setup = [*_frames(profile), "$IPO_MODE=#BASE", f"$APO.CDIS={cdis:.3f}"]
     motions = _motion_lines(program.kind, _written(program, profile, joints), feed_units(profile),
                             f"{_orientation_default(profile):.1f}", " C_DIS" if cdis > 0 else "")
@@ -377,12 +374,49 @@ def render_krl(program, profile, *, joints: bool = False, max_points: int | None
         programs[main] = _src(main, comments + setup + motions(index))
         programs[f"{main}.dat"] = _dat(main, _positions(program, profile, index, joints))
         return programs
-    programs[main] = _src(main, comments + [f"{p}( )" for p in parts])
+    programs[main] = _main_src(main, parts, comments)
     for number, (part, index) in enumerate(zip(parts, chunks), start=1):
         mark = [f";{line}" for line in part_mark(number, len(parts), main, COMMENT_MAX)]
         programs[part] = _src(part, mark + setup + motions(index))
         programs[f"{part}.dat"] = _dat(part, _positions(program, profile, index, joints))
     return programs
+
+
+def _program_limits(profile, max_points: int | None) -> tuple[int, int]:
+    """The longest program name and the positions per program (``max_points``, else the profile's)."""
+    name_max = int_setting(profile, "program_name_max", 1, 24)
+    max_points = max_points if max_points is not None else int_setting(profile, "max_points", 1, 100_000)
+    if max_points < 1:
+        raise EmitError(CONTROLLER, "max_points must be at least 1", max_points)
+    return name_max, max_points
+
+
+def _comment_lines(program) -> list[str]:
+    """The program's comments as ``;`` lines, each cut to :data:`COMMENT_MAX` characters (with a warning)."""
+    return [f";{ascii_text(c, COMMENT_MAX, 'comment')}" for c in program.comments]
+
+
+def _main_src(main: str, parts: list[str], comments: list[str]) -> str:
+    """The main ``.src`` of a program split into ``parts``: its comment lines and a call of each part."""
+    return _src(main, comments + [f"{p}( )" for p in parts])
+
+
+def recomment_krl(files: dict[str, str], program, profile, *, joints: bool = False,
+                  max_points: int | None = None, created: datetime | None = None) -> dict[str, str] | None:
+    """The files :func:`render_krl` writes for ``program``, from ``files``: its files for a program
+    that differs from ``program`` in its comments alone, rendered with the same options.
+
+    Only the main ``.src`` of a split program (it has no ``.dat``) holds the comments: it is
+    rendered again, the parts are kept. None for a program in one module (render it again).
+    """
+    del joints, created     # a main program of calls holds no positions; KRL modules have no date
+    name_max, max_points = _program_limits(profile, max_points)
+    chunks = split_points(program.kind, max_points, program.source_line)
+    main, parts = page_names(program.name, CONTROLLER, len(chunks), max_len=name_max)
+    if not parts:
+        return None
+    return {main: _main_src(main, parts, _comment_lines(program)),
+            **{name: text for name, text in files.items() if name != main}}
 
 
 # ----------------------------------------------------------------------------- reading
@@ -832,7 +866,7 @@ def _read_options(profile) -> dict:
     return {"orientation_default": _orientation_default(profile)}
 
 
-EMITTER = Emitter(suffix="src", controller=CONTROLLER, render=render_krl, read=read_krl,
+EMITTER = Emitter(suffix="src", controller=CONTROLLER, render=render_krl, read=read_krl, recomment=recomment_krl,
                   written_speed=written_speed, joint_positions={"joints": True},
                   written_duration=written_duration, read_options=_read_options, lint=lint_krl,
                   name_setting="program_name_max", name_letter_first=True,

@@ -79,7 +79,7 @@ from robopp.emit.config import (check_turn_boundaries, check_unflagged_axes, fan
 from robopp.errors import EmitError, ParseError
 from robopp.toolpath import MotionKind
 
-__all__ = ["render_ls", "read_ls", "written_speed", "written_duration", "feed_units", "lint_ls", "FEED_UNITS",
+__all__ = ["render_ls", "recomment_ls", "read_ls", "written_speed", "written_duration", "feed_units", "lint_ls", "FEED_UNITS",
            "RAPID_UNIT", "EMITTER"]
 
 CONTROLLER = "fanuc"
@@ -199,7 +199,7 @@ def _program(name: str, comment: str, mn: list[str], pos: list[str], created: da
     body = "\n".join(["/MN", *body_mn, "/POS", *pos]) + "\n"
     size = len(body.encode("ascii"))
     date = f"DATE {created:%y-%m-%d}  TIME {created:%H:%M:%S}"
-    head = [f"/PROG  {name}", "/ATTR", "OWNER\t\t= MNEDITOR;", f'COMMENT\t\t= "{comment}";',
+    head = [f"/PROG  {name}", "/ATTR", "OWNER\t\t= MNEDITOR;", _attr_comment(comment),
             f"PROG_SIZE\t= {size};", f"CREATE\t\t= {date};", f"MODIFIED\t= {date};", "FILE_NAME\t= ;",
             "VERSION\t\t= 0;", f"LINE_COUNT\t= {len(mn)};", f"MEMORY_SIZE\t= {size};", "PROTECT\t\t= READ_WRITE;",
             "TCD:  STACK_SIZE\t= 0,", "      TASK_PRIORITY\t= 50,", "      TIME_SLICE\t= 0,",
@@ -249,10 +249,7 @@ def render_ls(program, profile, *, joints: bool = False, max_points: int | None 
     if profile.controller != CONTROLLER:
         raise EmitError(CONTROLLER, f"profile '{profile.name}' is for a {profile.controller} controller", profile.name)
     created = created or NO_DATE
-    name_max = int_setting(profile, "program_name_max", 1, 36)
-    max_points = max_points if max_points is not None else int_setting(profile, "max_points", 1, POSITION_INDEX_MAX)
-    if not 1 <= max_points <= POSITION_INDEX_MAX:
-        raise EmitError(CONTROLLER, f"max_points must be in [1, {POSITION_INDEX_MAX}]", max_points)
+    name_max, max_points = _program_limits(profile, max_points)
     group = int_setting(profile, "group", 1, 5)
     uframe = int_setting(profile, "uframe", 0, 61)
     utool = int_setting(profile, "utool", 0, 29)
@@ -262,10 +259,7 @@ def render_ls(program, profile, *, joints: bool = False, max_points: int | None 
         raise EmitError(CONTROLLER, "a program needs at least one position", 0)
     chunks = split_points(program.kind, max_points, program.source_line)
     main, parts = page_names(program.name, CONTROLLER, len(chunks), max_len=name_max)
-    # the /ATTR COMMENT is a label, cut silently: the first remark holds it whole (and warns when cut)
-    comment = (_remark(program.comments[0], PROG_COMMENT_MAX, "program comment", warn=False)
-               if program.comments else "")
-    remarks = [f"  !{_remark(c, COMMENT_MAX, 'comment')} ;" for c in program.comments]
+    comment, remarks = _label(program), _remarks(program)
     frames = [f"  UFRAME_NUM={uframe} ;", f"  UTOOL_NUM={utool} ;"]
     motions = _motion_lines(program.kind, _written(program, profile, joints), feed_units(profile), cnt)
 
@@ -275,13 +269,63 @@ def render_ls(program, profile, *, joints: bool = False, max_points: int | None 
         programs[main] = _program(main, comment, mn, _positions(program, profile, chunks[0], joints, group, uframe, utool),
                                   created, group)
         return programs
-    programs[main] = _program(main, comment, remarks + [f"  CALL {p}    ;" for p in parts], [], created, group)
+    programs[main] = _main_program(main, parts, comment, remarks, created, group)
     for number, (part, index) in enumerate(zip(parts, chunks), start=1):
         mn = frames + [f"  !{line} ;" for line in part_mark(number, len(parts), main, COMMENT_MAX)]
         mn += motions(index)
         programs[part] = _program(part, comment, mn, _positions(program, profile, index, joints, group, uframe, utool),
                                   created, group)
     return programs
+
+
+def _program_limits(profile, max_points: int | None) -> tuple[int, int]:
+    """The longest program name and the positions per program (``max_points``, else the profile's)."""
+    name_max = int_setting(profile, "program_name_max", 1, 36)
+    max_points = max_points if max_points is not None else int_setting(profile, "max_points", 1, POSITION_INDEX_MAX)
+    if not 1 <= max_points <= POSITION_INDEX_MAX:
+        raise EmitError(CONTROLLER, f"max_points must be in [1, {POSITION_INDEX_MAX}]", max_points)
+    return name_max, max_points
+
+
+def _label(program) -> str:
+    """The ``/ATTR`` COMMENT of every program and part: the first comment, a label cut silently
+    (the first remark holds it whole, and warns when cut)."""
+    return _remark(program.comments[0], PROG_COMMENT_MAX, "program comment", warn=False) if program.comments else ""
+
+
+def _remarks(program) -> list[str]:
+    """The program's comments as ``!`` remarks of the main program."""
+    return [f"  !{_remark(c, COMMENT_MAX, 'comment')} ;" for c in program.comments]
+
+
+def _main_program(main: str, parts: list[str], comment: str, remarks: list[str], created: datetime, group: int) -> str:
+    """The main program of a program split into ``parts``: its remarks and a CALL of each part."""
+    return _program(main, comment, remarks + [f"  CALL {p}    ;" for p in parts], [], created, group)
+
+
+def _attr_comment(comment: str) -> str:
+    return f'COMMENT\t\t= "{comment}";'
+
+
+def recomment_ls(files: dict[str, str], program, profile, *, joints: bool = False,
+                 max_points: int | None = None, created: datetime | None = None) -> dict[str, str] | None:
+    """The programs :func:`render_ls` writes for ``program``, from ``files``: its programs for a
+    program that differs from ``program`` in its comments alone, rendered with the same options.
+
+    The main program of a split program holds the remarks: it is rendered again; the parts are
+    kept while their ``/ATTR`` COMMENT (the first comment) is the same. None for a program in one
+    file or a new first comment (render it again).
+    """
+    del joints      # a main program of calls holds no positions
+    name_max, max_points = _program_limits(profile, max_points)
+    chunks = split_points(program.kind, max_points, program.source_line)
+    main, parts = page_names(program.name, CONTROLLER, len(chunks), max_len=name_max)
+    comment = _label(program)
+    if not parts or files[parts[0]].split("\n", 4)[3] != _attr_comment(comment):
+        return None
+    group = int_setting(profile, "group", 1, 5)
+    return {main: _main_program(main, parts, comment, _remarks(program), created or NO_DATE, group),
+            **{name: text for name, text in files.items() if name != main}}
 
 
 # ----------------------------------------------------------------------------- reading
@@ -753,7 +797,7 @@ def _match_config(profile, q_branches, ok, config):
     return joints_matching_fanuc_config(profile, q_branches, ok, config)
 
 
-EMITTER = Emitter(suffix="ls", controller=CONTROLLER, render=render_ls, read=read_ls,
+EMITTER = Emitter(suffix="ls", controller=CONTROLLER, render=render_ls, read=read_ls, recomment=recomment_ls,
                   written_speed=written_speed, joint_positions={"joints": True},
                   written_duration=written_duration, lint=lint_ls,
                   name_setting="program_name_max", name_letter_first=True, match_config=_match_config,

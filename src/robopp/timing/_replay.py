@@ -87,7 +87,7 @@ def replay_motion(profile, q, kind, feed, timing, *, T_flange_tcp=None) -> Repla
 
 
 def replay_speeds(profile, q, kind, speed, *, feed=None, T_flange_tcp=None, duration=None,
-                  angular_speed=None) -> Replay:
+                  angular_speed=None, T_tcp=None) -> Replay:
     """Replay the speed of every move along ``q`` as the controller runs it.
 
     Give it what a program says, e.g. ``Emitter.written_speed`` and ``Emitter.written_duration``
@@ -118,6 +118,9 @@ def replay_speeds(profile, q, kind, speed, *, feed=None, T_flange_tcp=None, dura
         Angular speed [rad/s] of the TCP for feed moves written by it (Yaskawa ``VR=``),
         NaN for the others: such a move lasts :func:`rotation_angle` between its two TCP
         frames over it.
+    T_tcp : ndarray, shape (n, 4, 4), optional
+        TCP poses of ``q`` in the robot base frame [m] (``fk(q) @ T_flange_tcp``), when the caller
+        has them; else computed.
     """
     from ..robot.cell import tcp_poses
 
@@ -129,8 +132,9 @@ def replay_speeds(profile, q, kind, speed, *, feed=None, T_flange_tcp=None, dura
     if n < 2:
         zeros = np.zeros(n)
         return Replay(zeros, 0.0, 0.0, 0.0, zeros, np.zeros(n, int), first, zeros)
-    T_flange_tcp = profile.T_flange_tcp if T_flange_tcp is None else np.asarray(T_flange_tcp)
-    T_tcp = tcp_poses(profile.kinematics, q, T_flange_tcp)
+    if T_tcp is None:
+        T_flange_tcp = profile.T_flange_tcp if T_flange_tcp is None else np.asarray(T_flange_tcp)
+        T_tcp = tcp_poses(profile.kinematics, q, T_flange_tcp)
     chord = np.linalg.norm(np.diff(T_tcp[:, :3, 3], axis=0), axis=1)
     is_feed = kind[1:] == MotionKind.FEED
     move_dt, timed = _feed_times(T_tcp, chord, speed[1:], duration, angular_speed)
