@@ -259,6 +259,68 @@ def test_viterbi_resumed_after_bans_is_the_whole_pass(seed):
     assert not np.array_equal(first[1], whole[1])               # the bans changed the chains (the test can fail)
 
 
+def _viterbi_every_branch(obj, trans_ok, penalty, twist, shifts, start_cost):
+    """The max-sum programme written out over every branch at every step (the reference)."""
+    m, B, G = obj.shape
+    score, back, reach = obj[0] - start_cost[None, :], np.zeros((m - 1, B, G), dtype=np.int8), np.full(B, m)
+    reach[~np.isfinite(score).any(axis=1)] = 0
+    for i in range(m - 1):
+        prev = score[:, (np.arange(G)[:, None] - shifts[None, :] - int(twist[i])) % G] - penalty[i][None, None, :]
+        prev = np.where(trans_ok[i], prev, -np.inf)
+        back[i] = np.argmax(prev, axis=2)
+        score = np.max(prev, axis=2) + obj[i + 1]
+        reach[(reach == m) & ~np.isfinite(score).any(axis=1)] = i + 1
+    return score, back, reach
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_viterbi_skipping_dead_branches_is_the_whole_pass(seed):
+    """Branches whose chains have all ended are not computed further: score, back pointers and
+    reach are still bit for bit those of the programme over every branch at every step."""
+    rng = np.random.default_rng(seed)
+    m, B, G = 60, 4, 12
+    obj, trans, penalty, twist, shifts, start = random_programme(rng, m, B, G, 2, 0.05, 0.9)
+    obj[10 + 5 * seed, 1] = -np.inf                            # branch 1 dies there, branch 3 at the start
+    obj[0, 3] = -np.inf
+    got = _viterbi(obj, trans, penalty, twist, shifts, start)
+    want = _viterbi_every_branch(obj, trans, penalty, twist, shifts, start)
+    assert got[2][1] == 10 + 5 * seed and got[2][3] == 0
+    for g, w in zip(got, want):
+        np.testing.assert_array_equal(g, w)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_transitions_of_a_sparse_branch_are_those_of_the_dense_rule(seed):
+    """The DP's transitions, with a branch feasible at few samples compared on those steps alone,
+    are cell for cell the rule written out: both cells feasible, the shift allowed, every joint
+    (wrapping ones the short way) within the step's bound."""
+    from types import SimpleNamespace
+
+    from robopp.redundancy.dp import _chunk_transitions
+
+    rng = np.random.default_rng(seed)
+    T, G, B = 30, 12, 3
+    shifts = _shifts(2)
+    q = rng.uniform(-4, 4, (1, 1, B, 6)) + 0.02 * np.arange(G)[None, :, None, None]   # smooth along γ and t
+    q = q + np.cumsum(rng.normal(0, 0.03, (T + 1, G, B, 6)), axis=0)
+    ok = rng.uniform(size=(T + 1, G, B)) < 0.8
+    ok[:, :, 2] &= (np.arange(T + 1) % 7 == 0)[:, None] | (np.arange(T + 1) % 7 == 1)[:, None]   # sparse
+    q[~ok] = np.nan
+    limit = rng.uniform(0.05, 0.2, T)
+    twist = rng.integers(-1, 2, T)
+    allowed = rng.uniform(size=(T, len(shifts))) < 0.8
+    wraps = np.array([False, False, True, True, False, True])
+    got = _chunk_transitions(SimpleNamespace(wraps=wraps), q, ok, limit, twist, shifts, allowed)
+    want = np.zeros_like(got)
+    for t, b, g, k in itertools.product(range(T), range(B), range(G), range(len(shifts))):
+        gp = (g - shifts[k] - twist[t]) % G
+        d = q[t + 1, g, b] - q[t, gp, b]
+        d[wraps] = (d[wraps] + np.pi) % (2 * np.pi) - np.pi
+        want[t, b, g, k] = ok[t, gp, b] and ok[t + 1, g, b] and allowed[t, k] and np.all(np.abs(d) <= limit[t])
+    np.testing.assert_array_equal(got, want)
+    assert want[:, 2].any() and not want[:, 2].all()          # the sparse branch has some transitions
+
+
 def test_dp_on_every_point_matches_brute_force_over_the_grid(mh80_offset):
     """select_poses on a 4-point move with a 12-step grid: no γ sequence on that grid scores more."""
     tp = curve(4, spacing=2e-3, rapids=(0,))

@@ -25,6 +25,8 @@ SMOOTHNESS = (2.5, 0.1)                      # default smoothness, the same
 _BAN_ROUNDS = 50                             # rounds of exact rapid checks per dynamic programme
 _CHECKPOINT = 64                             # samples between the scores a ban round's pass starts again from
 _SWING = 0.05                                # a rapid whose midpoint is this far [m] out of its corridor is banned
+_MIDPOINT = np.array([0.0, 0.5, 1.0])        # where that first test computes the TCP (fractions of the move)
+_RAPID_BATCH = 20_000                        # candidate joint moves per call of that test
 
 
 def _shifts(width: int) -> np.ndarray:
@@ -201,18 +203,27 @@ def _grid_pass(prob, idx, grid, step_bound, shifts, twist, allowed, need_H, offs
         tw_steps = twist[steps]
         good = _chunk_transitions(prob, q[:, :, active], ok[:, :, active], step_bound[steps] + 1e-9, tw_steps,
                                   shifts, allowed[steps])
-        # rapids: no joint move whose midpoint swings far out of its corridor (the exact check is lazy,
-        # in _solve_run; what is left outside gets via points, robopp.rapids)
-        for t in np.flatnonzero(prob.rapid[idx[steps + 1]]):
-            bi, gi, si = np.nonzero(good[t])
-            if len(gi) == 0:
-                continue
-            gp = (gi - shifts[si] - tw_steps[t]) % G
-            q_from, dq = _joint_move(prob, q[t][gp, active[bi]], q[t + 1][gi, active[bi]])
-            bad = _rapid_excess(prob, int(idx[steps[t] + 1]), q_from, dq, np.array([0.0, 0.5, 1.0]))[0] > _SWING
-            good[t, bi[bad], gi[bad], si[bad]] = False
+        _ban_swinging_rapids(prob, idx[steps + 1], q, active, good, tw_steps, shifts)
         trans[steps[:, None], active[None, :]] = good
     return ok_all, H_all, cost_all, trans, q0
+
+
+def _ban_swinging_rapids(prob, reached, q, active, good, tw_steps, shifts) -> None:
+    """Clear the transitions ``good`` (T, b, G, S) (in place) of the rapids among the steps whose
+    joint move's midpoint swings more than :data:`_SWING` out of its corridor; the steps reach the
+    points ``reached`` (T,) from poses q (T + 1, G, B, 6) (branches ``active`` (b,) of B). The exact
+    check is lazy, in :func:`_chain_in_corridor`; what is left outside gets via points (robopp.rapids)."""
+    G = q.shape[1]
+    t, bi, gi, si = np.nonzero(good[np.flatnonzero(prob.rapid[reached])])
+    if not len(t):
+        return
+    t = np.flatnonzero(prob.rapid[reached])[t]
+    for part in range(0, len(t), _RAPID_BATCH):                      # candidates of every rapid at once
+        c = slice(part, part + _RAPID_BATCH)
+        gp = (gi[c] - shifts[si[c]] - tw_steps[t[c]]) % G
+        q_from, dq = _joint_move(prob, q[t[c], gp, active[bi[c]]], q[t[c] + 1, gi[c], active[bi[c]]])
+        bad = _rapid_excess(prob, reached[t[c]], q_from, dq, _MIDPOINT)[0] > _SWING
+        good[t[c][bad], bi[c][bad], gi[c][bad], si[c][bad]] = False
 
 
 

@@ -200,7 +200,9 @@ def _limit_distance(prob: _Problem, q: np.ndarray) -> np.ndarray:
         best = np.full(v.shape, -np.inf)
         for turn in 2 * np.pi * np.arange(3):                      # that turn and the next two, where inside
             t = v + turn
-            np.maximum(best, np.where(t <= hi_w, np.minimum(t - lo_w, hi_w - t), -np.inf), out=best)
+            inside = t <= hi_w
+            if inside.any():
+                np.maximum(best, np.where(inside, np.minimum(t - lo_w, hi_w - t), -np.inf), out=best)
         d[:, w] = best
     return d
 
