@@ -6,10 +6,12 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+import toppra.algorithm as ta
 
 from robopp.errors import TimingError
 from robopp.timing import (TimingStatus, joint_acceleration, joint_path, joint_velocity,
                            parametrize, plot_timing, tcp_acceleration, tcp_speed, time_motion)
+from robopp.timing._toppra import _reachability
 from robopp.toolpath import MotionKind
 
 from .conftest import line_joints
@@ -23,6 +25,7 @@ def wavy_joint_path(n=600):
 
 
 LIMITS = SimpleNamespace(dq_max=np.full(6, 2.0), ddq_max=np.full(6, 6.0))
+INFEASIBLE = SimpleNamespace(ddq_max=np.array([6.0, 6.0, -1.0, 6.0, 6.0, 6.0]))     # a negative limit
 
 
 def constraints():
@@ -71,13 +74,27 @@ def test_path_between_waypoints_is_linear_no_overshoot():
 
 def test_infeasible_limit_raises_timing_error_naming_it():
     path = wavy_joint_path(100)
-    bad = SimpleNamespace(ddq_max=np.array([6.0, 6.0, -1.0, 6.0, 6.0, 6.0]))
     with pytest.raises(TimingError) as info:
-        parametrize(path, [joint_velocity(LIMITS), joint_acceleration(bad)], segment="run 3")
+        parametrize(path, [joint_velocity(LIMITS), joint_acceleration(INFEASIBLE)], segment="run 3")
     err = info.value
     assert err.segment == "run 3"
     assert err.status == TimingStatus.UNCONTROLLABLE.value
     assert "Joint acceleration limit" in err.detail and "Joint velocity" not in err.detail
+
+
+@pytest.mark.parametrize("sd_start, limits", [(0.0, constraints), (0.2, constraints), (50.0, constraints),
+                                              (0.0, lambda: [joint_velocity(LIMITS), joint_acceleration(INFEASIBLE)])],
+                         ids=["from rest", "from a speed", "from too high a speed", "infeasible"])
+def test_the_reachability_passes_give_toppras_profile_to_the_bit(sd_start, limits):
+    part = wavy_joint_path(300).chunk(40, 260)
+    algo = ta.TOPPRA(limits(), part, gridpoints=part.s, solver_wrapper="seidel")
+    algo.compute_parameterization(sd_start / part.scale, 0.0)
+    code, sd = _reachability(limits(), part, sd_start / part.scale)
+    assert code == algo.problem_data.return_code
+    if code == ta.ParameterizationReturnCode.Ok:
+        assert np.array_equal(sd, algo.problem_data.sd_vec) and sd[1:-1].min() > 0
+    else:
+        assert code == ta.ParameterizationReturnCode.FailUncontrollable and sd is None
 
 
 def test_plot_timing_writes_png(mh80, tmp_path):

@@ -1,11 +1,16 @@
 """Time-optimal parametrisation of a feed run with toppra, on a grid chosen for it, in chunks.
 
 toppra's reachability algorithm is run with its ``seidel`` solver on an explicit grid with
-the path parameter normalised to [0, 1]. The grid is the run's waypoints, fewer where they
-are much denser than the path needs (:func:`~robopp.timing._grid.coarse_grid`); the profile
-on a coarser grid is checked at every waypoint against every constraint and the grid refined
-where one does not hold (:mod:`robopp.timing._grid`), and a run that toppra cannot time on
-a coarser grid is timed, or refused, on the full one.
+the path parameter normalised to [0, 1]: the backward pass of controllable sets, then the
+greedy forward pass, as ``toppra.algorithm.TOPPRA.compute_parameterization`` makes them (the
+same linear programs in the same order with the same safeguards, so the same profile to the
+bit), driven on toppra's solver wrapper without the ``TOPPRA`` object's solver discovery on
+every call and its bookkeeping at every stage (:func:`_reachability`; a test holds it to
+``TOPPRA``). The grid is the run's waypoints, fewer where they are much denser than the path
+needs (:func:`~robopp.timing._grid.coarse_grid`); the profile on a coarser grid is checked
+at every waypoint against every constraint and the grid refined where one does not hold
+(:mod:`robopp.timing._grid`), and a run that toppra cannot time on a coarser grid is timed,
+or refused, on the full one.
 
 Runs longer than one chunk are solved in overlapping windows: window k starts at the path
 speed where window k-1 was cut and ends at rest; it is cut at the last node of its second
@@ -17,9 +22,13 @@ can always brake within the window, which the next window contains).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import toppra.algorithm as ta
 from toppra.algorithm import ParameterizationReturnCode
+from toppra.constants import MAX_TRIES, SMALL, TINY
+from toppra.solverwrapper.cy_seidel_solverwrapper import seidelWrapper
 
 from ..errors import TimingError
 from ._constraints import JointPath
@@ -104,19 +113,91 @@ def _solve(path: JointPath, constraints, segment: str, window: int) -> np.ndarra
     while True:
         hi = min(lo + window, n_stages)
         part = path.chunk(lo, hi)
-        algo = ta.TOPPRA(constraints, part, gridpoints=part.s, solver_wrapper="seidel")
-        algo.compute_parameterization(sd_lo / part.scale, 0.0)
-        data = algo.problem_data
-        if data.return_code != ParameterizationReturnCode.Ok:
-            raise TimingError(segment, _status(data.return_code),
-                              _detail(path, constraints, lo, hi))
-        sd_part = np.asarray(data.sd_vec) * part.scale
+        code, sd_part = _reachability(constraints, part, sd_lo / part.scale)
+        if code != ParameterizationReturnCode.Ok:
+            raise TimingError(segment, _status(code), _detail(path, constraints, lo, hi))
+        sd_part = sd_part * part.scale
         if hi == n_stages:
             sd[lo:] = sd_part
             return sd
         cut = _cut(part, constraints, sd_part, window)
         sd[lo:lo + cut + 1] = sd_part[:cut + 1]
         lo, sd_lo = lo + cut, sd_part[cut]
+
+
+def _reachability(constraints, path: JointPath,
+                  sd_start: float) -> tuple[ParameterizationReturnCode, np.ndarray | None]:
+    """toppra's time-optimal profile on the grid ``path.s`` from ``sd_start`` to rest.
+
+    What ``TOPPRA(constraints, path, gridpoints=path.s, solver_wrapper="seidel")
+    .compute_parameterization(sd_start, 0.0)`` gives as ``(return_code, sd_vec)``, to the bit.
+
+    Returns
+    -------
+    code : ParameterizationReturnCode
+    sd : ndarray, shape (m,)
+        Path speed at the grid points [units of s per s]; None unless ``code`` is ``Ok``
+        or ``ErrUnknown`` (NaN where the forward pass gave up).
+    """
+    solver = seidelWrapper(constraints, path, path.s, solve_lp1d=True)
+    K = _controllable_sets(solver)
+    x_start = sd_start ** 2
+    if K is None or x_start + SMALL < K[0, 0] or K[0, 1] + SMALL < x_start:
+        return ParameterizationReturnCode.FailUncontrollable, None
+    sd = np.sqrt(_forward_pass(solver, K, x_start))
+    return (ParameterizationReturnCode.ErrUnknown if np.isnan(sd).any() else ParameterizationReturnCode.Ok), sd
+
+
+def _controllable_sets(solver) -> np.ndarray | None:
+    """(N + 1, 2) lowest and highest ``x = sd^2`` from which rest at the end is reachable
+    (toppra's ``compute_controllable_sets(0, 0)``); None where one cannot be computed."""
+    n_stages = solver.get_no_stages()
+    g_upper = np.zeros(solver.get_no_vars())
+    g_upper[0], g_upper[1] = 1e-9, -1.0
+    g_lower = -g_upper
+    K = np.zeros((n_stages + 1, 2))
+    solver.setup_solver()
+    for i in range(n_stages - 1, -1, -1):
+        x_next_low, x_next_high = K[i + 1]
+        x_high = solver.solve_stagewise_optim(i, None, g_upper, np.nan, np.nan, x_next_low, x_next_high)[1]
+        x_low = solver.solve_stagewise_optim(i, None, g_lower, np.nan, np.nan, x_next_low, x_next_high)[1]
+        if math.isnan(x_low) or math.isnan(x_high):
+            return None
+        K[i] = max(x_low, 0.0), x_high
+    solver.close_solver()
+    return K
+
+
+def _forward_pass(solver, K: np.ndarray, x_start: float) -> np.ndarray:
+    """(N + 1,) ``x = sd^2``: the greedy forward pass of toppra's ``compute_parameterization``
+    (the largest path acceleration that stays controllable, each step a hair below it; a
+    step the solver cannot take is retried from a slightly lower speed, up to toppra's
+    ``MAX_TRIES``, then the rest is NaN)."""
+    n_stages = solver.get_no_stages()
+    deltas = solver.get_deltas()
+    g = np.zeros(solver.get_no_vars())
+    g[1] = -1.0
+    xs = np.zeros(n_stages + 1)
+    xs[0] = x_start
+    tries, i = 0, 0
+    solver.setup_solver()
+    while i < n_stages:
+        g[0] = -2 * deltas[i]
+        u = solver.solve_stagewise_optim(i, None, g, xs[i], xs[i], K[i + 1, 0], K[i + 1, 1])[0]
+        if math.isnan(u):
+            if tries == MAX_TRIES:
+                xs[i + 1:] = np.nan
+                break
+            xs[i] = max(xs[i] - TINY, 0.999 * xs[i])
+            tries += 1
+            continue
+        tries = 0
+        x_next = xs[i] + 2 * deltas[i] * u
+        x_next = max(x_next - TINY, 0.9999 * x_next)
+        xs[i + 1] = min(K[i + 1, 1], max(K[i + 1, 0], x_next))
+        i += 1
+    solver.close_solver()
+    return xs
 
 
 def _cut(part: JointPath, constraints, sd_part: np.ndarray, window: int) -> int:
