@@ -143,6 +143,29 @@ def test_zero_length_moves_are_dropped(mh80):
     assert np.isin(np.setdiff1d(np.arange(n), repeated), sampled).all()
 
 
+@pytest.mark.parametrize("repeat", [False, True], ids=["every move moves", "with zero-length moves"])
+def test_a_run_gives_its_joints_and_joint_speeds_at_every_sample(mh80, repeat):
+    # 11 points 9 mm apart: each move is split into 5 stages of 1.8 mm (at most MAX_STAGE, 2 mm)
+    q = line_joints(mh80, Q_START, [1.0, 0.0, 0.0], 0.09, 11)
+    if repeat:
+        q = np.insert(q, [4, 7], q[[4, 7]], axis=0)
+    run = time_motion(mh80, q, feed_kind(len(q)), np.full(len(q), 0.1)).runs[0]
+    assert np.shares_memory(run.waypoints, q) != repeat     # held as a view unless points are left out
+    moves = np.any(np.diff(q, axis=0) != 0, axis=1)
+    assert np.array_equal(run.waypoints, q[np.concatenate(([True], moves))])
+    assert np.array_equal(run.pieces, np.full(10, 5)) and len(run.q) == len(run.t) == 51
+    # the samples lie evenly on each move's straight joint segment, its ends the waypoints
+    np.testing.assert_array_equal(run.q[::5], run.waypoints)
+    inside = run.q.reshape(-1)[:-6].reshape(10, 5, 6)
+    fraction = np.arange(5)[None, :, None] / 5
+    np.testing.assert_allclose(inside, run.waypoints[:-1, None] + fraction * np.diff(run.waypoints, axis=0)[:, None],
+                               rtol=0, atol=1e-12)
+    # each stage's mean joint speed is at most the larger of its ends' (the two moves meeting there)
+    mean_speed = np.abs(np.diff(run.q, axis=0)) / np.diff(run.t)[:, None]
+    assert np.all(mean_speed <= np.maximum(run.dq[:-1], run.dq[1:]) * (1 + 1e-9))
+    assert run.dq.max() > 0 and np.all(run.dq[[0, -1]] == 0)
+
+
 def test_bad_feed_raises_timing_error_with_line(mh80):
     q = line_joints(mh80, Q_START, [1.0, 0.0, 0.0], 0.1, 11)
     feed = np.full(11, 0.1)

@@ -160,8 +160,7 @@ def joint_path(q: np.ndarray, p_tcp: np.ndarray, feed: np.ndarray) -> JointPath:
     """
     dq_seg = np.diff(q, axis=0)
     dp_seg = np.diff(p_tcp, axis=0)
-    ds = np.maximum(np.linalg.norm(dp_seg, axis=1),
-                    JOINT_LENGTH_SCALE * np.max(np.abs(dq_seg), axis=1))
+    ds = path_steps(dq_seg, dp_seg)
     s = np.concatenate(([0.0], np.cumsum(ds)))
     dq, dq_back, ddq = _piecewise_derivatives(dq_seg / ds[:, None], ds)
     dp, dp_back, ddp = _piecewise_derivatives(dp_seg / ds[:, None], ds)
@@ -169,10 +168,23 @@ def joint_path(q: np.ndarray, p_tcp: np.ndarray, feed: np.ndarray) -> JointPath:
                      ddp=ddp, feed=np.asarray(feed, dtype=float))
 
 
+def path_steps(dq_seg: np.ndarray, dp_seg: np.ndarray) -> np.ndarray:
+    """Path-parameter length [m] of each move, ``max(TCP chord, JOINT_LENGTH_SCALE * max |Δq|)``,
+    from its joint step ``dq_seg`` (k, 6) [rad] and TCP step ``dp_seg`` (k, 3) [m]."""
+    return np.maximum(np.linalg.norm(dp_seg, axis=1), JOINT_LENGTH_SCALE * np.max(np.abs(dq_seg), axis=1))
+
+
+def segment_ends(per_segment: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A value per segment (k, ...) at the nodes (k + 1, ...): that of the segment that starts
+    at each node (the last node repeats its neighbour's) and that of the one that ends there
+    (the first node repeats its neighbour's)."""
+    return (np.concatenate((per_segment, per_segment[-1:])),
+            np.concatenate((per_segment[:1], per_segment)))
+
+
 def _piecewise_derivatives(d_seg: np.ndarray, ds: np.ndarray):
     """Forward and backward first derivatives and corner second derivatives at the nodes."""
-    fwd = np.concatenate((d_seg, d_seg[-1:]))
-    back = np.concatenate((d_seg[:1], d_seg))
+    fwd, back = segment_ends(d_seg)
     corner = np.zeros_like(fwd)
     corner[1:-1] = (d_seg[1:] - d_seg[:-1]) / (0.5 * (ds[1:] + ds[:-1]))[:, None]
     return fwd, back, corner
@@ -244,9 +256,7 @@ class _TcpSpeed(LinearConstraint):
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
         _check_grid(path, gridpoints)
-        v_seg = np.minimum(path.feed, self.v_max)
-        v_fwd = np.concatenate((v_seg, v_seg[-1:]))
-        v_back = np.concatenate((v_seg[:1], v_seg))
+        v_fwd, v_back = segment_ends(np.minimum(path.feed, self.v_max))
         ratio = np.maximum(np.linalg.norm(path.dp, axis=1) / v_fwd,
                            np.linalg.norm(path.dp_back, axis=1) / v_back)
         xbound = np.zeros((len(gridpoints), 2))

@@ -25,8 +25,8 @@ import numpy as np
 
 from ..errors import ClampWarning, TimingError
 from ..toolpath import MotionKind
-from ._constraints import (MAX_STAGE, MIN_STEP, JOINT_LENGTH_SCALE, joint_acceleration, joint_path,
-                           joint_velocity, tcp_acceleration, tcp_speed)
+from ._constraints import (MAX_STAGE, MIN_STEP, joint_acceleration, joint_path, joint_velocity, path_steps,
+                           segment_ends, tcp_acceleration, tcp_speed)
 from ._ruckig import joint_speed_fraction, rapid_duration
 from ._status import TimingStatus
 from ._toppra import parametrize
@@ -61,6 +61,10 @@ def feed_duration(chord, speed):
 class Timing:
     """Time-optimal profile of one run of feed moves, sampled at its waypoints.
 
+    The joint positions and speeds at the samples are not stored but rebuilt from the run's
+    waypoints when asked for (:attr:`q`, :attr:`dq`), to the bit the values toppra was given:
+    a run holds a few numbers per sample.
+
     Attributes
     ----------
     points : ndarray, shape (k,), int
@@ -74,27 +78,45 @@ class Timing:
         ``JOINT_LENGTH_SCALE`` for moves that mostly turn the tool).
     sd : ndarray, shape (k,)
         ds/dt [m/s]; 0 at both ends.
-    q : ndarray, shape (k, 6)
-        Joint positions [rad]. For a run without zero-length or split moves, a view of the
-        ``q`` given to :func:`time_motion` (no copy).
-    dq : ndarray, shape (k, 6)
-        Joint speed [rad/s], the larger of the two moves that meet at each waypoint.
     tcp_speed : ndarray, shape (k,)
         TCP speed [m/s], the larger of the two moves that meet at each waypoint.
     feed : ndarray, shape (k,)
         Programmed feed [m/s], the smaller of the two moves that meet at each waypoint.
+    waypoints : ndarray, shape (m, 6)
+        Joint positions [rad] of the run's points, from the one before its first feed move,
+        zero-length moves left out: a view of the ``q`` given to :func:`time_motion` when
+        there are none.
+    pieces : ndarray, shape (m - 1,), int
+        Number of stages each move is split into (more than 1 for moves longer than
+        ``MAX_STAGE``).
+    ds : ndarray, shape (k - 1,)
+        Path-parameter length of each stage [m].
     status : TimingStatus
+    q : ndarray, shape (k, 6)
+        Joint positions [rad] at the samples (from ``waypoints`` and ``pieces``).
+    dq : ndarray, shape (k, 6)
+        Joint speed [rad/s], the larger of the two moves that meet at each waypoint.
     """
 
     points: np.ndarray
     t: np.ndarray
     s: np.ndarray
     sd: np.ndarray
-    q: np.ndarray
-    dq: np.ndarray
     tcp_speed: np.ndarray
     feed: np.ndarray
+    waypoints: np.ndarray
+    pieces: np.ndarray
+    ds: np.ndarray
     status: TimingStatus = TimingStatus.OK
+
+    @property
+    def q(self) -> np.ndarray:
+        return _on_pieces(self.waypoints, self.pieces)
+
+    @property
+    def dq(self) -> np.ndarray:
+        forward, backward = segment_ends(np.diff(self.q, axis=0) / self.ds[:, None])
+        return np.maximum(np.abs(forward), np.abs(backward)) * self.sd[:, None]
 
 
 @dataclass(frozen=True, slots=True)
@@ -260,8 +282,7 @@ def _time_feed_run(first: int, last: int, motion: _Motion, segment_time: np.ndar
     where = _where(first - 1, last, motion.places, "feed run")
     q = motion.q[first - 1:last + 1]
     p = np.ascontiguousarray(tcp_positions(motion.kinematics, q, motion.T_flange_tcp))
-    step = np.maximum(np.linalg.norm(np.diff(p, axis=0), axis=1),
-                      JOINT_LENGTH_SCALE * np.max(np.abs(np.diff(q, axis=0)), axis=1))
+    step = path_steps(np.diff(q, axis=0), np.diff(p, axis=0))
     moves = step >= MIN_STEP
     if not moves.any():
         return None
@@ -281,7 +302,7 @@ def _time_feed_run(first: int, last: int, motion: _Motion, segment_time: np.ndar
     # never faster than toppra's time: a move that turns the tool over a few µm keeps its duration
     segment_speed[nodes[1:]] = np.minimum(np.maximum(length, MIN_CHORD) / dt, v_feed)
     segment_time[nodes[1:]] = np.maximum(dt, feed_duration(length, segment_speed[nodes[1:]]))
-    return _run_timing(nodes, grid, path, sd, t_grid)
+    return _run_timing(nodes, q, grid, path, sd, t_grid)
 
 
 def _check_input(q, kind, feed, dq_max, ddq_max, tcp_speed_max, places) -> None:
@@ -344,13 +365,14 @@ def _check_stall(sd, path, nodes, constraints, where) -> None:
                       f"path speed 0 at point {nodes[k]}; limiting: {limit}")
 
 
-def _run_timing(nodes, grid, path, sd, t) -> Timing:
-    v_seg = path.feed
-    feed = np.minimum(np.concatenate((v_seg, v_seg[-1:])), np.concatenate((v_seg[:1], v_seg)))
-    dq = np.maximum(np.abs(path.dq), np.abs(path.dq_back)) * sd[:, None]
+def _run_timing(nodes, waypoints, grid, path, sd, t) -> Timing:
+    """The Timing of a run with waypoints ``waypoints`` (the run's points ``nodes``), its
+    grid, joint path and profile ``sd``; ``t`` [s] at the grid points."""
     tcp = np.maximum(np.linalg.norm(path.dp, axis=1), np.linalg.norm(path.dp_back, axis=1)) * sd
     point = np.concatenate((nodes[:1], nodes[grid.move + 1]))
-    return Timing(points=point, t=t, s=path.s, sd=sd, q=path.q, dq=dq, tcp_speed=tcp, feed=feed)
+    return Timing(points=point, t=t, s=path.s, sd=sd, tcp_speed=tcp, feed=np.minimum(*segment_ends(path.feed)),
+                  waypoints=waypoints, pieces=grid.pieces,
+                  ds=path_steps(np.diff(grid.q, axis=0), np.diff(grid.p, axis=0)))
 
 
 @dataclass(frozen=True, slots=True)
@@ -362,24 +384,33 @@ class _Grid:
     feed: np.ndarray   # (k - 1,) m/s per piece
     move: np.ndarray   # (k - 1,) index of the run's move each piece belongs to
     node: np.ndarray   # (m,) grid index of each of the run's waypoints
+    pieces: np.ndarray  # (m - 1,) pieces of each move
 
 
 def _subdivide(q, p, feed, step) -> _Grid:
     """Split each move into ``ceil(step / MAX_STAGE)`` equal pieces (at least 2 in all).
 
     The controller moves linearly along a move, so the pieces add grid points without
-    changing the path; toppra can then accelerate, cruise and brake within a long move. When
-    no move is split the grid is the waypoints themselves (``q``, ``p`` and ``feed``, not copies).
+    changing the path; toppra can then accelerate, cruise and brake within a long move.
     """
     pieces = np.clip(np.ceil(step / MAX_STAGE), 1, MAX_PIECES).astype(int)
     if pieces.sum() < 2:
         pieces[0] = 2
+    move = _piece_moves(pieces)
+    return _Grid(q=_on_pieces(q, pieces), p=_on_pieces(p, pieces), feed=feed[move], move=move,
+                 node=np.concatenate(([0], np.cumsum(pieces))), pieces=pieces)
+
+
+def _on_pieces(x: np.ndarray, pieces: np.ndarray) -> np.ndarray:
+    """Values ``x`` (m, d) at a run's waypoints, at the ends of its moves' ``pieces`` (m - 1,):
+    (k, d), linear along each move; ``x`` itself (not a copy) when no move is split."""
     if pieces.max() == 1:
-        index = np.arange(len(q))
-        return _Grid(q=q, p=p, feed=feed, move=index[:-1], node=index)
-    move = np.repeat(np.arange(len(pieces)), pieces)
+        return x
+    move = _piece_moves(pieces)
     w = (np.arange(len(move)) - np.repeat(np.cumsum(pieces) - pieces, pieces)) / pieces[move]
-    q_grid = np.vstack((q[move] + w[:, None] * (q[move + 1] - q[move]), q[-1:]))
-    p_grid = np.vstack((p[move] + w[:, None] * (p[move + 1] - p[move]), p[-1:]))
-    return _Grid(q=q_grid, p=p_grid, feed=feed[move], move=move,
-                 node=np.concatenate(([0], np.cumsum(pieces))))
+    return np.vstack((x[move] + w[:, None] * (x[move + 1] - x[move]), x[-1:]))
+
+
+def _piece_moves(pieces: np.ndarray) -> np.ndarray:
+    """(k - 1,) the move each piece lies on, for ``pieces`` (m - 1,) pieces per move."""
+    return np.repeat(np.arange(len(pieces)), pieces)
