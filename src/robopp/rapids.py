@@ -236,23 +236,24 @@ def _insert(profile, toolpath: Toolpath, selection, inserts: dict):
     for i, q in inserts.items():
         count[i] = len(q)
     order = np.repeat(np.arange(n), count + 1)               # old index of each new row (vias take their point's)
+    # (indexing by ``order`` makes new arrays: the via rows are written into them)
     is_via = np.zeros(len(order), bool)
     new_index = np.cumsum(count + 1) - 1                     # where each old point lands
     for i, q in inserts.items():
         is_via[new_index[i] - len(q):new_index[i]] = True
     via_q = np.concatenate([inserts[i] for i in sorted(inserts)])
-    q = selection.q[order].copy()
+    q = selection.q[order]
     q[is_via] = via_q
     # via poses: their position and axis on the segment, from the forward kinematics of their joints
     from robopp.robot.cell import tcp_poses
 
-    T_user_tcp = selection.T_user_tcp[order].copy()
+    T_user_tcp = selection.T_user_tcp[order]
     T_user_tcp[is_via] = np.linalg.inv(profile.T_base_workpiece) @ tcp_poses(profile.kinematics, via_q,
                                                                              profile.T_flange_tcp)
     p = T_user_tcp[:, :3, 3].copy()
     axis = -T_user_tcp[:, :3, 2]
     p[~is_via], axis[~is_via] = toolpath.p, toolpath.axis
-    kind = toolpath.kind[order].copy()
+    kind = toolpath.kind[order]
     kind[is_via] = MotionKind.RAPID
     new_tp = Toolpath(p=p, axis=axis, kind=kind, feed=np.where(is_via, np.nan, toolpath.feed[order]),
                       source_line=toolpath.source_line[order], operation=toolpath.operation[order],
@@ -260,17 +261,18 @@ def _insert(profile, toolpath: Toolpath, selection, inserts: dict):
     # γ of a via: the angle of its TCP x axis from the γ = 0 reference about its z axis
     R0 = tcp_rotation(T_user_tcp[is_via, :3, 2])
     x = T_user_tcp[is_via, :3, 0]
-    gamma = selection.gamma[order].copy()
+    gamma = selection.gamma[order]
     gamma[is_via] = np.arctan2(np.einsum("ni,ni->n", x, R0[:, :, 1]), np.einsum("ni,ni->n", x, R0[:, :, 0]))
-    H = selection.H[order].copy()
+    H = selection.H[order]
     H[is_via] = np.nan
     deviation = np.full(len(order), np.nan)
     if len(selection.rapid_deviation):
-        deviation = selection.rapid_deviation[order].copy()
+        deviation = selection.rapid_deviation[order]
     from robopp.checking import joint_sweeps
 
     # the sweeps of the joint moves that changed: the via points' and those of the rapids they split
-    changed = is_via | np.isin(np.arange(len(order)), new_index[list(inserts)])
+    changed = is_via.copy()
+    changed[new_index[list(inserts)]] = True
     deviation[changed] = joint_sweeps(profile, q, np.where(changed, MotionKind.RAPID, MotionKind.FEED)).sweep[changed]
     new_sel = replace(selection, q=q, gamma=gamma, branch=selection.branch[order], H=H, T_user_tcp=T_user_tcp,
                       feed_dir=selection.feed_dir[order], rapid_deviation=deviation,
