@@ -191,6 +191,8 @@ def _piecewise_derivatives(d_seg: np.ndarray, ds: np.ndarray):
 
 
 def _check_grid(path: JointPath, gridpoints: np.ndarray) -> None:
+    if gridpoints is path.s:
+        return
     if len(gridpoints) != len(path.s) or not np.max(np.abs(gridpoints - path.s)) <= 1e-12:
         raise ValueError("the toppra grid must be the path's waypoints (JointPath.s)")
 
@@ -229,21 +231,23 @@ class _JointAcceleration(LinearConstraint):
         self.dof = 6
         self.identical = True
         self._format_string = f"    Joint acceleration limit [rad/s^2]: {self.ddq_max}\n"
+        # v = (corner with +sdd, corner with -sdd, along the move): |v_j| <= ddq_max, the last both signs
+        eye = np.eye(6)
+        self._F = np.zeros((24, 18))
+        self._F[0:6, 0:6] = eye
+        self._F[6:12, 6:12] = eye
+        self._F[12:18, 12:18] = eye
+        self._F[18:24, 12:18] = -eye
+        self._g = np.tile(self.ddq_max, 4)
+        self._F.flags.writeable = self._g.flags.writeable = False
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
         _check_grid(path, gridpoints)
         tangent = 0.5 * (path.dq + path.dq_back)
         corner = np.abs(path.ddq)
-        a = np.hstack((tangent, -tangent, path.dq))
-        b = np.hstack((corner, corner, np.zeros_like(corner)))
-        eye = np.eye(6)
-        F = np.zeros((24, 18))
-        F[0:6, 0:6] = eye
-        F[6:12, 6:12] = eye
-        F[12:18, 12:18] = eye
-        F[18:24, 12:18] = -eye
-        g = np.tile(self.ddq_max, 4)
-        return a, b, np.zeros_like(a), F, g, None, None
+        a = np.concatenate((tangent, -tangent, path.dq), axis=1)
+        b = np.concatenate((corner, corner, np.zeros_like(corner)), axis=1)
+        return a, b, np.zeros_like(a), self._F, self._g, None, None
 
 
 class _TcpSpeed(LinearConstraint):

@@ -111,7 +111,7 @@ class Timing:
 
     @property
     def q(self) -> np.ndarray:
-        return _on_pieces(self.waypoints, self.pieces)
+        return _on_pieces(self.pieces, self.waypoints)[0]
 
     @property
     def dq(self) -> np.ndarray:
@@ -397,18 +397,20 @@ def _subdivide(q, p, feed, step) -> _Grid:
     if pieces.sum() < 2:
         pieces[0] = 2
     move = _piece_moves(pieces)
-    return _Grid(q=_on_pieces(q, pieces), p=_on_pieces(p, pieces), feed=feed[move], move=move,
+    q_grid, p_grid = _on_pieces(pieces, q, p)
+    return _Grid(q=q_grid, p=p_grid, feed=feed[move], move=move,
                  node=np.concatenate(([0], np.cumsum(pieces))), pieces=pieces)
 
 
-def _on_pieces(x: np.ndarray, pieces: np.ndarray) -> np.ndarray:
-    """Values ``x`` (m, d) at a run's waypoints, at the ends of its moves' ``pieces`` (m - 1,):
-    (k, d), linear along each move; ``x`` itself (not a copy) when no move is split."""
+def _on_pieces(pieces: np.ndarray, *values: np.ndarray) -> list[np.ndarray]:
+    """Each of ``values`` (m, d) at a run's waypoints, at the ends of its moves' ``pieces``
+    (m - 1,): (k, d), linear along each move; the arrays themselves (not copies) when no move
+    is split."""
     if pieces.max() == 1:
-        return x
+        return list(values)
     move = _piece_moves(pieces)
-    w = (np.arange(len(move)) - np.repeat(np.cumsum(pieces) - pieces, pieces)) / pieces[move]
-    return np.vstack((x[move] + w[:, None] * (x[move + 1] - x[move]), x[-1:]))
+    w = (np.arange(len(move)) - np.repeat(np.cumsum(pieces) - pieces, pieces))[:, None] / pieces[move, None]
+    return [np.vstack((x[move] + w * (x[move + 1] - x[move]), x[-1:])) for x in values]
 
 
 def _piece_moves(pieces: np.ndarray) -> np.ndarray:
