@@ -87,12 +87,19 @@ class ConstraintRows:
 def constraint_rows(path: JointPath, constraints) -> ConstraintRows:
     """The constraints at every waypoint of ``path``, as toppra gets them on the full grid."""
     params = [c.compute_constraint_params(path, path.s) for c in constraints]
+    m = len(path.s)
     return ConstraintRows(
-        m=len(path.s),
-        linear=tuple((_times(F, a), _times(F, b), g - _times(F, c))
+        m=m,
+        linear=tuple((_times(F, a), _times(F, b), _room(F, c, g, m))
                      for a, b, c, F, g, _, _ in params if a is not None),
         xbound=tuple(p[6] for p in params if p[6] is not None),
         ubound=tuple(p[5] for p in params if p[5] is not None))
+
+
+def _room(F: np.ndarray, c: np.ndarray, g: np.ndarray, m: int) -> np.ndarray:
+    """``g - F c`` at every waypoint (m, k); where ``c`` is zero (every constraint of
+    :mod:`._constraints`) that is ``g`` itself, broadcast, not a product and a new array."""
+    return g - _times(F, c) if c.any() else np.broadcast_to(g, (m, F.shape[-2]))
 
 
 def _times(F: np.ndarray, v: np.ndarray) -> np.ndarray:
