@@ -1,7 +1,9 @@
 """Timing benchmark: a 100,000-point feed path through toppra, then the replay figures.
 
-Run: ``python benchmarks/bench_timing.py [n_points]``. Prints the wall time of
-``time_motion`` (target: at most 5 s for 100,000 points) and what the controller does with
+Run: ``python benchmarks/bench_timing.py [n_points]``. Prints the wall and CPU time of
+``time_motion`` (target: at most 5 s for 100,000 points in one run; the CPU time, which
+counts every thread, is the figure to compare on a shared machine, with
+``OPENBLAS_NUM_THREADS=1`` as the command line runs) and what the controller does with
 the emitted speeds: largest joint speed over its limit (must be <= 1), largest TCP speed
 over the feed (<= 1.005) and the replayed cycle time against toppra's optimum (within 2 %).
 It also times a 6,000-point part of the path in one toppra window and in windows of 2,000
@@ -60,6 +62,13 @@ def raster_path(profile, n_points: int, spacing: float = 0.5e-3):
     return q, kind, feed
 
 
+def timed(work):
+    """((wall [s], CPU [s] of this process), what ``work()`` returns)."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    result = work()
+    return (time.perf_counter() - wall, time.process_time() - cpu), result
+
+
 def main(n_points: int = 100_000) -> None:
     profile = load_profile("mh80")
     q, kind, feed = raster_path(profile, n_points)
@@ -68,20 +77,16 @@ def main(n_points: int = 100_000) -> None:
 
     for v, tcp_acc_max in ((0.1, None), (1.0, 5.0)):
         feed_long = np.full(n_points, v)
-        t0 = time.perf_counter()
-        timing = time_motion(profile, q, kind_long, feed_long, tcp_acc_max=tcp_acc_max)
-        wall = time.perf_counter() - t0
+        (wall, cpu), timing = timed(lambda: time_motion(profile, q, kind_long, feed_long, tcp_acc_max=tcp_acc_max))
         print(f"time_motion, {n_points} points in one feed run at {v} m/s, TCP acceleration "
-              f"limit {tcp_acc_max} m/s^2: {wall:.2f} s wall (target <= 5 s)")
+              f"limit {tcp_acc_max} m/s^2: {wall:.2f} s wall, {cpu:.2f} s CPU (target <= 5 s)")
         report(f"one run {v} m/s", profile, q, kind_long, feed_long, timing)
         top = max(float((run.dq / profile.dq_max).max()) for run in timing.runs)
         print(f"  [one run {v} m/s] toppra max joint speed / limit {top:.4f}")
 
-    t0 = time.perf_counter()
-    timing_raster = time_motion(profile, q, kind, feed)
-    wall = time.perf_counter() - t0
+    (wall, cpu), timing_raster = timed(lambda: time_motion(profile, q, kind, feed))
     print(f"time_motion, {n_points} points, {len(timing_raster.runs)} runs with rapids between: "
-          f"{wall:.2f} s wall")
+          f"{wall:.2f} s wall, {cpu:.2f} s CPU")
     report("raster", profile, q, kind, feed, timing_raster)
 
     m = min(6001, n_points)
