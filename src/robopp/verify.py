@@ -34,10 +34,12 @@ class ProgramMotion:
         TCP poses in the user frame [m].
     kind : ndarray, shape (n,)
         MotionKind of each instruction.
-    T_base_tcp : ndarray, shape (n, 4, 4), or None
-        TCP poses in the robot base frame [m] of ``q`` with the profile's tool
-        (``fk(q) @ profile.T_flange_tcp``): what the replay of the program's speeds times its
-        moves with (:func:`robopp.timing.replay_speeds`); None: the replay computes them.
+    tcp_moves : (ndarray, ndarray), shapes (n,) and (n,), or None
+        Chord [m] and rotation angle [rad] of the TCP over the move ending at each point (0 for
+        the first; the angle only of the moves written by the TCP's angular speed, 0 for the
+        others), in the robot base frame with the profile's tool (:func:`robopp.timing._replay.tcp_moves`
+        of ``q``): what the replay of the program's speeds times its moves with
+        (:func:`robopp.timing.replay_speeds`); None: the replay computes them.
     """
 
     reads: tuple
@@ -45,7 +47,7 @@ class ProgramMotion:
     q: np.ndarray
     T_user_tcp: np.ndarray
     kind: np.ndarray
-    T_base_tcp: np.ndarray | None = None
+    tcp_moves: tuple | None = None
 
 
 def read_program_files(path: Path, profile, *, T_base_user=None, T_flange_tcp=None, frames=None) -> ProgramMotion:
@@ -65,6 +67,7 @@ def read_program_files(path: Path, profile, *, T_base_user=None, T_flange_tcp=No
         frame or with a tool whose values are not known.
     """
     from robopp.emit import cell_frames, get_emitter
+    from robopp.timing._replay import tcp_chords_and_angles
 
     path = Path(path)
     emitter = get_emitter(path.suffix)
@@ -89,16 +92,25 @@ def read_program_files(path: Path, profile, *, T_base_user=None, T_flange_tcp=No
     moving = [r for r in reads if r.n_points]
     if frames is None:
         frames = cell_frames(profile, T_base_user=T_base_user, T_flange_tcp=T_flange_tcp)
-    motion = [_read_motion(profile, r, frames) for r in moving]
-    q, poses, T_base_tcp = ((np.concatenate(column) for column in zip(*motion)) if motion else
-                            (np.zeros((0, 6)), np.zeros((0, 4, 4)), np.zeros((0, 4, 4))))
-    kind = np.concatenate([r.kind for r in moving]) if moving else np.zeros(0, dtype=np.int8)
-    return ProgramMotion(tuple(reads), tuple(files), q, poses, kind, T_base_tcp)
+    if not moving:
+        return ProgramMotion(tuple(reads), tuple(files), np.zeros((0, 6)), np.zeros((0, 4, 4)),
+                             np.zeros(0, dtype=np.int8), (np.zeros(0), np.zeros(0)))
+    q, poses, chord, angle = [], [], [], []
+    last = np.zeros((0, 4, 4))           # the TCP pose [base frame] before a file's first point
+    for read in moving:
+        q_file, T_file, T_base_tcp = _read_motion(profile, read, frames)
+        by_angle = np.isfinite(read.angular_speed) if read.angular_speed is not None else np.zeros(read.n_points, bool)
+        moves = tcp_chords_and_angles(np.concatenate([last, T_base_tcp]), np.r_[np.zeros(len(last), bool), by_angle])
+        q.append(q_file), poses.append(T_file)
+        chord.append(moves[0][len(last):]), angle.append(moves[1][len(last):])
+        last = T_base_tcp[-1:]
+    return ProgramMotion(tuple(reads), tuple(files), np.concatenate(q), np.concatenate(poses),
+                         np.concatenate([r.kind for r in moving]), (np.concatenate(chord), np.concatenate(angle)))
 
 
 def _read_motion(profile, read, frames) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One file's (n, 6) joints [rad], (n, 4, 4) TCP poses in the workpiece frame and in the base frame
-    [m] (see :class:`ProgramMotion`), through one forward kinematics of its joints."""
+    with the profile's tool [m], through one forward kinematics of its joints."""
     from robopp.emit import joints_from_read, poses_from_read
     from robopp.robot.kinematics import fk
 

@@ -185,3 +185,34 @@ def test_a_long_main_name_is_marked_on_two_comment_lines(make_program, mh80, tmp
              for k, (n, t) in enumerate(other.items())}
     with pytest.raises(EmitError, match=f"is part 2/3 of program {name}; writing {name[:-1]}R would"):
         write_program(other, tmp_path / "door_r.jbi", wide)
+
+
+def test_the_moves_read_back_across_the_files_are_those_of_the_whole_program(make_program, tmp_path):
+    """The TCP chords and angles the check reads back file by file (for the replay) are those of
+    all its joints at once, across the files' boundaries too."""
+    from dataclasses import replace
+
+    from robopp.robot.cell import tcp_poses
+    from robopp.robot.profile import load_profile, with_cell
+    from robopp.robot.transforms import invert_transform
+    from robopp.timing._replay import tcp_chords_and_angles
+
+    T_flange_tcp = np.eye(4)
+    T_flange_tcp[2, 3] = 0.25                         # on the J6 axis: a J6 turn alone only turns the tool
+    profile = with_cell(load_profile("mh80"), T_flange_tcp=T_flange_tcp)
+    program = make_program(profile, 40, seed=8)
+    q = program.q.copy()
+    turns = np.arange(2, 40, 3)                       # feed moves (every third point is a rapid)
+    q[turns] = q[turns - 1] + [0.0, 0.0, 0.0, 0.0, 0.0, 0.2]
+    T_user_tcp = invert_transform(profile.T_base_workpiece) @ tcp_poses(profile.kinematics, q, T_flange_tcp)
+    program = replace(program, q=q, T_user_tcp=T_user_tcp, T_flange_tcp=T_flange_tcp)
+    write_program(render_jbi(program, profile, max_points=7), tmp_path / "DOOR.JBI", profile)
+    motion = read_program_files(tmp_path / "DOOR.JBI", profile)
+    assert len(motion.reads) > 5
+    chord, angle = tcp_chords_and_angles(tcp_poses(profile.kinematics, motion.q, profile.T_flange_tcp))
+    read_chord, read_angle = motion.tcp_moves
+    angular = np.concatenate([r.angular_speed for r in motion.reads if r.n_points])
+    by_angle = np.isfinite(angular)
+    assert by_angle.sum() >= 5                        # VR= moves
+    assert read_chord.tobytes() == chord.tobytes()
+    assert read_angle[by_angle].tobytes() == angle[by_angle].tobytes() and not read_angle[~by_angle].any()

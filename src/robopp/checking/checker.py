@@ -72,7 +72,7 @@ def check_program(path, profile, *, toolpath: Toolpath | None = None,
     rows += singularity_rows(wrist, elbow, limits, where)
     notes += margin_notes(profile, q, limits, where)
     rows.append(step_row(profile, q, kind, T, limits, where))
-    speeds = replay_program(profile, q, kind, [r for _, r in moving], motion.T_base_tcp)
+    speeds = replay_program(profile, q, kind, [r for _, r in moving], motion.tcp_moves)
     rows += speed_rows(profile, speeds, limits, where)
     cl_feed = None
     if deviation is not None:

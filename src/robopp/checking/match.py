@@ -126,6 +126,7 @@ def deviation_limits(profile, q: np.ndarray, point_kinds: np.ndarray, limits: Li
         at = point_kinds == kind_of
         if not at.any():
             continue
+        at = slice(None) if at.all() else at       # the joints as they are, not a copy of them
         if kind_of == "pulse":      # pulse programs are exact to half a pulse, tighter than the limits
             step = 0.5 * np.radians(1.0 / np.asarray(profile.pulses_per_degree, float))
             position_tol[at], angle_tol[at] = quantisation_error(profile, q[at], step)

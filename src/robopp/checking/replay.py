@@ -47,7 +47,7 @@ class ReplayedSpeeds:
     reorientations: int
 
 
-def replay_program(profile, q: np.ndarray, kind: np.ndarray, reads, T_tcp: np.ndarray | None = None) -> ReplayedSpeeds:
+def replay_program(profile, q: np.ndarray, kind: np.ndarray, reads, tcp=None) -> ReplayedSpeeds:
     """Replay the speeds the files give along the joints read from them.
 
     Parameters
@@ -60,16 +60,16 @@ def replay_program(profile, q: np.ndarray, kind: np.ndarray, reads, T_tcp: np.nd
         MotionKind of each move.
     reads : sequence of ReadProgram
         The files with motion, in execution order (their points make up ``q``).
-    T_tcp : ndarray, shape (n, 4, 4), optional
-        TCP poses of ``q`` in the robot base frame [m] with the profile's tool, when known
-        (:attr:`robopp.verify.ProgramMotion.T_base_tcp`).
+    tcp : (ndarray, ndarray), optional
+        Chord [m] and rotation angle [rad] of the TCP over each move, base frame, the profile's
+        tool, when known (:attr:`robopp.verify.ProgramMotion.tcp_moves`).
     """
     from robopp.timing import replay_speeds
 
     duration = _column(reads, "duration")
     angular_speed = _column(reads, "angular_speed")
     replay = replay_speeds(profile, q, kind, _column(reads, "speed"), duration=duration,
-                           angular_speed=angular_speed, T_tcp=T_tcp)
+                           angular_speed=angular_speed, tcp=tcp)
     feed = np.asarray(kind) == MotionKind.FEED
     timed = np.isfinite(duration) | np.isfinite(angular_speed)
     turning = np.r_[False, np.abs(np.diff(q, axis=0)).max(axis=1) > 1e-9] if len(q) else np.zeros(0, bool)

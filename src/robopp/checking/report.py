@@ -257,25 +257,41 @@ def singularity_rows(wrist: np.ndarray, elbow: np.ndarray, limits: Limits, where
     return rows
 
 
+#: Moves :func:`step_row` takes at once (their joints and poses, bounded memory; each move's numbers
+#: are its own whatever the block).
+STEP_BLOCK = 1 << 14
+
+
 def step_row(profile, q, kind, T_user_tcp, limits: Limits, where) -> CheckRow:
     """Largest joint change of each linear move over its bound (:func:`robopp.limits.step_bound`)."""
     from robopp.robot.conventions import controller_from_joints
 
     text = f"<= 1 (bound {math.degrees(limits.max_joint_step):g}° per {1e3 * limits.step_length:g} mm)"
-    linear = np.flatnonzero(np.asarray(kind)[1:] == MotionKind.FEED) + 1 if len(q) > 1 else np.zeros(0, int)
-    if not len(linear):
+    is_linear = np.asarray(kind)[1:] == MotionKind.FEED
+    if not is_linear.any():
         return CheckRow("joint step / bound", None, text, None, "", 0)
-    qc = controller_from_joints(profile, q)
-    change = np.abs(qc[linear] - qc[linear - 1])
-    bound = step_bound(T_user_tcp[:, :3, 3], T_user_tcp[:, :3, 2], limits)[linear - 1]
-    ratio = change.max(axis=1) / (bound + STEP_TOLERANCE)
-    joint = np.argmax(change, axis=1)
+    linear = np.flatnonzero(is_linear) + 1
+    change, joint, bound = np.empty(len(linear)), np.empty(len(linear), dtype=np.int64), np.empty(len(linear))
+    done = 0
+    for start in range(0, len(q) - 1, STEP_BLOCK):      # the moves ending at start + 1 .. stop, in bounded memory
+        stop = min(start + STEP_BLOCK, len(q) - 1)
+        at = np.flatnonzero(is_linear[start:stop])
+        if not len(at):
+            continue
+        qc = controller_from_joints(profile, q[start:stop + 1])
+        step = np.abs(qc[at + 1] - qc[at])
+        rows = slice(done, done + len(at))
+        change[rows], joint[rows] = step.max(axis=1), np.argmax(step, axis=1)
+        T = T_user_tcp[start:stop + 1]
+        bound[rows] = step_bound(T[:, :3, 3], T[:, :3, 2], limits)[at]
+        done += len(at)
+    ratio = change / (bound + STEP_TOLERANCE)
     worst = int(np.argmax(ratio))
     bad = np.flatnonzero(ratio > 1.0)
     return CheckRow(
         "joint step / bound", float(ratio[worst]), text, int(linear[worst]),
         f"{where(int(linear[worst]))} J{joint[worst] + 1}", len(bad),
-        tuple(f"{where(int(linear[k]))}: J{joint[k] + 1} moves {np.degrees(change[k, joint[k]]):.2f}° from the point "
+        tuple(f"{where(int(linear[k]))}: J{joint[k] + 1} moves {np.degrees(change[k]):.2f}° from the point "
               f"before, bound {np.degrees(bound[k]):.2f}°" for k in bad[:MAX_LISTED]))
 
 

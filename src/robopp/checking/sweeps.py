@@ -85,8 +85,7 @@ def joint_sweeps(profile, q: np.ndarray, kind: np.ndarray, *, limits: Limits = D
     step_joint = np.zeros(n, int)
     moves = np.flatnonzero(np.asarray(kind)[1:] != MotionKind.FEED) + 1 if n > 1 else np.zeros(0, int)
     if len(moves):
-        qc = controller_from_joints(profile, q)
-        a, b = qc[moves - 1], qc[moves]                                   # (m, 6)
+        a, b = controller_from_joints(profile, q[moves - 1]), controller_from_joints(profile, q[moves])   # (m, 6)
         per_call = max(1, MAX_SWEEP_POSES // (RAPID_SAMPLES + 1))
         for start in range(0, len(moves), per_call):
             chunk = slice(start, start + per_call)

@@ -519,8 +519,10 @@ def run_pattern(pattern: str) -> re.Pattern:
     """Compile the pattern of a run of lines. Its possessive repeats (``++``, ``*+``, ``{m,n}+``,
     Python 3.11) never need to give back what they took (a number stops at a letter or a comma, a
     run at the first line of another kind), so without them, as it is compiled on Python 3.10, it
-    matches the same text (more slowly)."""
-    return re.compile(pattern if sys.version_info >= (3, 11) else without_possessive(pattern))
+    matches the same text (more slowly). ASCII: ``\\d`` is 0-9 alone, the only digits of a file read
+    as latin-1, and matched about 1.6 times as fast as every Unicode digit (a text with others goes
+    to the per-line reading, the definition)."""
+    return re.compile(pattern if sys.version_info >= (3, 11) else without_possessive(pattern), re.ASCII)
 
 
 def without_possessive(pattern: str) -> str:
@@ -858,10 +860,15 @@ def written_tcp(program, profile, joints: bool, decimals: int = 3) -> np.ndarray
         return np.round(xyzwpr_from_pose(program.T_user_tcp)[:, :3], decimals)
     from robopp.robot.cell import tcp_positions
     from robopp.robot.conventions import controller_from_joints, joints_from_controller
+    from robopp.timing._replay import POSE_BLOCK
 
     deg = np.round(np.degrees(controller_from_joints(profile, program.q)), decimals)
-    q = joints_from_controller(profile, np.radians(deg))
-    return 1000.0 * tcp_positions(profile.kinematics, q, program.T_flange_tcp)
+    q = joints_from_controller(profile, np.radians(deg)).reshape(-1, 6)
+    p = np.zeros((len(q), 3))
+    for start in range(0, len(q), POSE_BLOCK):         # the forward kinematics in bounded memory
+        p[start:start + POSE_BLOCK] = tcp_positions(profile.kinematics, q[start:start + POSE_BLOCK],
+                                                    program.T_flange_tcp)
+    return 1000.0 * p
 
 
 def written_chords(program, profile, joints: bool, decimals: int = 3) -> np.ndarray:
@@ -869,18 +876,6 @@ def written_chords(program, profile, joints: bool, decimals: int = 3) -> np.ndar
     chord = np.zeros(program.n_points)
     chord[1:] = np.linalg.norm(np.diff(written_tcp(program, profile, joints, decimals), axis=0), axis=1)
     return chord
-
-
-def tcp_chords_and_angles(T_user_tcp) -> tuple[np.ndarray, np.ndarray]:
-    """(n,) chord [m] and rotation angle [rad] of the TCP over the move ending at each point (0 for point 0)."""
-    from robopp.timing import rotation_angle
-
-    T = np.asarray(T_user_tcp, dtype=float)
-    chord, angle = np.zeros(len(T)), np.zeros(len(T))
-    if len(T) > 1:
-        chord[1:] = np.linalg.norm(np.diff(T[:, :3, 3], axis=0), axis=1)
-        angle[1:] = rotation_angle(T[:-1, :3, :3], T[1:, :3, :3])
-    return chord, angle
 
 
 def written_speeds(program, controller: str, *, rapid: SpeedUnit, rapid_default: float,
@@ -1012,6 +1007,7 @@ def _feed_timing(program, index: np.ndarray, controller: str, feeds: tuple[Speed
     """The timing of the feed moves ``index`` of ``program`` (see :func:`written_speeds`)."""
     from robopp.timing import feed_duration
     from robopp.timing._constraints import JOINT_LENGTH_SCALE
+    from robopp.timing._replay import tcp_chords_and_angles
 
     speed = np.asarray(program.speed, dtype=float)
     lines = np.asarray(program.source_line)

@@ -65,7 +65,7 @@ import numpy as np
 from robopp.emit._common import (NO_DATE, NUMBER, Columns, Emitter, ReadProgram, SpeedUnit, WrittenSpeeds,
                                 ascii_text, decimal_values, decimals, defined_rows, fixed, fixed_pattern,
                                 int_setting, page_names, part_mark, position_table, rows_text, run_pattern,
-                                run_table, scan_lines, si_speeds, speed_texts, split_points, tcp_chords_and_angles,
+                                run_table, scan_lines, si_speeds, speed_texts, split_points,
                                 within_pattern, written_speeds)
 from robopp.emit.config import (RCONF_READ_FIELDS, check_turn_boundaries, check_unflagged_axes, rconf_fields,
                                 rconf_from_joints, rconf_turn_boundaries, rconf_unflagged_axes)
@@ -130,20 +130,21 @@ def _written_poses(program, profile, cartesian: bool) -> tuple[np.ndarray, np.nd
     import warnings
 
     from robopp.errors import UnverifiedValueWarning
-    from robopp.robot.transforms import pose_from_xyzwpr, xyzwpr_from_pose
+    from robopp.timing._replay import tcp_chords_and_angles, tcp_moves
 
     if cartesian:
+        from robopp.robot.transforms import pose_from_xyzwpr, xyzwpr_from_pose
+
         v = xyzwpr_from_pose(program.T_user_tcp)
-        T = pose_from_xyzwpr(np.concatenate((np.round(v[:, :3], 3), np.round(v[:, 3:], 4)), axis=1))
+        chord, angle = tcp_chords_and_angles(
+            pose_from_xyzwpr(np.concatenate((np.round(v[:, :3], 3), np.round(v[:, 3:], 4)), axis=1)))
     else:
-        from robopp.robot.cell import tcp_poses
         from robopp.robot.conventions import joints_from_pulses, pulses_from_joints
 
         with warnings.catch_warnings():        # said once, by the position lines
             warnings.simplefilter("ignore", UnverifiedValueWarning)
             q = joints_from_pulses(profile, pulses_from_joints(profile, program.q))
-        T = tcp_poses(profile.kinematics, q, program.T_flange_tcp)
-    chord, angle = tcp_chords_and_angles(T)
+        chord, angle = tcp_moves(profile.kinematics, q, program.T_flange_tcp)
     return 1000.0 * chord, np.degrees(angle)
 
 

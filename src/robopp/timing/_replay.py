@@ -24,7 +24,13 @@ import numpy as np
 from ..toolpath import MotionKind
 from ._motion import feed_duration
 
-__all__ = ["Replay", "replay_motion", "replay_speeds", "rotation_angle"]
+__all__ = ["Replay", "replay_motion", "replay_speeds", "rotation_angle", "tcp_chords_and_angles", "tcp_moves",
+           "POSE_BLOCK"]
+
+#: Configurations whose TCP poses :func:`tcp_moves` takes at once: the forward kinematics of a
+#: stack holds ~1 KB of intermediate arrays a point, so a block of them holds ~16 MB, whatever
+#: the length of the program.
+POSE_BLOCK = 1 << 14
 
 
 def rotation_angle(R_a, R_b) -> np.ndarray:
@@ -35,6 +41,41 @@ def rotation_angle(R_a, R_b) -> np.ndarray:
     """
     d = np.linalg.norm(np.asarray(R_a, dtype=float) - np.asarray(R_b, dtype=float), axis=(-2, -1))
     return 2.0 * np.arcsin(np.clip(d / (2.0 * np.sqrt(2.0)), 0.0, 1.0))
+
+
+def tcp_chords_and_angles(T_tcp, turns=None) -> tuple[np.ndarray, np.ndarray]:
+    """(n,) chord [m] and rotation angle [rad] (:func:`rotation_angle`) of the TCP over the move ending
+    at each point of the poses ``T_tcp`` (n, 4, 4) [m] (0 for point 0), in their frame; ``turns``
+    (n,) bool: the moves whose angle is wanted (the others 0), default all."""
+    T = np.asarray(T_tcp, dtype=float)
+    chord, angle = np.zeros(len(T)), np.zeros(len(T))
+    if len(T) > 1:
+        chord[1:] = np.linalg.norm(np.diff(T[:, :3, 3], axis=0), axis=1)
+        if turns is None:
+            angle[1:] = rotation_angle(T[:-1, :3, :3], T[1:, :3, :3])
+        else:
+            at = np.flatnonzero(np.asarray(turns, dtype=bool)[1:]) + 1
+            angle[at] = rotation_angle(T[at - 1, :3, :3], T[at, :3, :3])
+    return chord, angle
+
+
+def tcp_moves(kinematics, q, T_flange_tcp, *, angles: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`tcp_chords_and_angles` of the TCP poses of ``q`` (n, 6) [rad] in the robot base frame
+    (``fk(q) @ T_flange_tcp``), the poses taken :data:`POSE_BLOCK` at a time (each block from the
+    last point of the one before: the same numbers as of all the poses at once, in bounded memory).
+    ``angles`` False: the chords alone (angle None)."""
+    from ..robot.cell import tcp_poses
+
+    q = np.asarray(q, dtype=float).reshape(-1, 6)
+    n = len(q)
+    chord, angle = np.zeros(n), np.zeros(n) if angles else None
+    for start in range(0, n - 1, POSE_BLOCK):
+        stop = min(start + POSE_BLOCK + 1, n)
+        T = tcp_poses(kinematics, q[start:stop], T_flange_tcp)
+        chord[start + 1:stop] = np.linalg.norm(np.diff(T[:, :3, 3], axis=0), axis=1)
+        if angles:
+            angle[start + 1:stop] = rotation_angle(T[:-1, :3, :3], T[1:, :3, :3])
+    return chord, angle
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,7 +128,7 @@ def replay_motion(profile, q, kind, feed, timing, *, T_flange_tcp=None) -> Repla
 
 
 def replay_speeds(profile, q, kind, speed, *, feed=None, T_flange_tcp=None, duration=None,
-                  angular_speed=None, T_tcp=None) -> Replay:
+                  angular_speed=None, tcp=None) -> Replay:
     """Replay the speed of every move along ``q`` as the controller runs it.
 
     Give it what a program says, e.g. ``Emitter.written_speed`` and ``Emitter.written_duration``
@@ -118,12 +159,10 @@ def replay_speeds(profile, q, kind, speed, *, feed=None, T_flange_tcp=None, dura
         Angular speed [rad/s] of the TCP for feed moves written by it (Yaskawa ``VR=``),
         NaN for the others: such a move lasts :func:`rotation_angle` between its two TCP
         frames over it.
-    T_tcp : ndarray, shape (n, 4, 4), optional
-        TCP poses of ``q`` in the robot base frame [m] (``fk(q) @ T_flange_tcp``), when the caller
-        has them; else computed.
+    tcp : (ndarray, ndarray), shapes (n,) and (n,), optional
+        Chord [m] and rotation angle [rad] of the TCP over each move (:func:`tcp_moves` of ``q``
+        and ``T_flange_tcp``), when the caller has them; else computed.
     """
-    from ..robot.cell import tcp_poses
-
     q = np.asarray(q, dtype=float).reshape(-1, 6)
     kind = np.asarray(kind)
     speed = np.asarray(speed, dtype=float)
@@ -132,18 +171,20 @@ def replay_speeds(profile, q, kind, speed, *, feed=None, T_flange_tcp=None, dura
     if n < 2:
         zeros = np.zeros(n)
         return Replay(zeros, 0.0, 0.0, 0.0, zeros, np.zeros(n, int), first, zeros)
-    if T_tcp is None:
+    if tcp is None:
         T_flange_tcp = profile.T_flange_tcp if T_flange_tcp is None else np.asarray(T_flange_tcp)
-        T_tcp = tcp_poses(profile.kinematics, q, T_flange_tcp)
-    chord = np.linalg.norm(np.diff(T_tcp[:, :3, 3], axis=0), axis=1)
+        by_angle = angular_speed is not None and np.isfinite(np.asarray(angular_speed, dtype=float)[1:]).any()
+        tcp = tcp_moves(profile.kinematics, q, T_flange_tcp, angles=by_angle)
+    chord, angle = tcp[0][1:], None if tcp[1] is None else tcp[1][1:]
     is_feed = kind[1:] == MotionKind.FEED
-    move_dt, timed = _feed_times(T_tcp, chord, speed[1:], duration, angular_speed)
-    dq = np.abs(np.diff(q, axis=0))
-    step = dq / np.asarray(profile.dq_max, dtype=float)                    # [s at full speed]
-    dt = np.where(is_feed, move_dt, _rapid_times(profile, dq, speed[1:]))
-    moves = step.max(axis=1) > 0
+    move_dt, timed = _feed_times(angle, chord, speed[1:], duration, angular_speed)
+    step_max, worst_joint = _joint_steps(profile, q)
+    rapid = np.flatnonzero(~is_feed)
+    dt = move_dt.copy()
+    dt[rapid] = _rapid_times(profile, np.abs(q[rapid + 1] - q[rapid]), speed[1:][rapid])
+    moves = step_max > 0
     with np.errstate(divide="ignore", invalid="ignore"):
-        feed_ratio = np.where(np.isfinite(dt) & (dt > 0), step.max(axis=1) / np.where(dt > 0, dt, 1.0),
+        feed_ratio = np.where(np.isfinite(dt) & (dt > 0), step_max / np.where(dt > 0, dt, 1.0),
                               np.where(moves & (dt == 0), np.inf, 0.0))
         run = np.where(timed, chord / np.where(timed, dt, 1.0), speed[1:])
     ratio = np.where(is_feed, feed_ratio, np.where(moves, speed[1:], 0.0))
@@ -155,13 +196,26 @@ def replay_speeds(profile, q, kind, speed, *, feed=None, T_flange_tcp=None, dura
                   cycle_time=float("inf") if unrunnable.any() else float(segment_time.sum()),
                   joint_speed_ratio=float(ratio.max(initial=0.0)),
                   tcp_speed_ratio=float(tcp_ratio.max(initial=0.0)),
-                  joint_ratio=np.r_[0.0, ratio], worst_joint=np.r_[0, np.argmax(step, axis=1)],
+                  joint_ratio=np.r_[0.0, ratio], worst_joint=np.r_[0, worst_joint],
                   tcp_speed=tcp_speed, chord=np.r_[0.0, chord])
 
 
-def _feed_times(T_tcp, chord, speed, duration, angular_speed) -> tuple[np.ndarray, np.ndarray]:
+def _joint_steps(profile, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(n-1,) the largest ``|Δq| / dq_max`` of each move [s at full speed] and (n-1,) its joint, the
+    moves taken :data:`POSE_BLOCK` at a time (row by row the same numbers, in bounded memory)."""
+    dq_max = np.asarray(profile.dq_max, dtype=float)
+    step_max, worst_joint = np.empty(len(q) - 1), np.empty(len(q) - 1, dtype=np.int64)
+    for start in range(0, len(q) - 1, POSE_BLOCK):
+        stop = min(start + POSE_BLOCK, len(q) - 1)
+        step = np.abs(q[start + 1:stop + 1] - q[start:stop]) / dq_max
+        step_max[start:stop], worst_joint[start:stop] = step.max(axis=1), np.argmax(step, axis=1)
+    return step_max, worst_joint
+
+
+def _feed_times(angle, chord, speed, duration, angular_speed) -> tuple[np.ndarray, np.ndarray]:
     """(n-1,) duration [s] of each move run as a feed move, and whether it is written by its time
-    or angular speed (else it lasts ``feed_duration(chord, speed)``)."""
+    or angular speed (else it lasts ``feed_duration(chord, speed)``); ``angle`` (n-1,) the TCP's
+    rotation over each move [rad] (None: no move is written by its angular speed)."""
     move_dt = feed_duration(chord, speed)
     timed = np.zeros(len(chord), bool)
     if duration is not None:
@@ -172,7 +226,6 @@ def _feed_times(T_tcp, chord, speed, duration, angular_speed) -> tuple[np.ndarra
         omega = np.asarray(angular_speed, dtype=float)[1:]
         by_angle = np.isfinite(omega)
         if by_angle.any():
-            angle = rotation_angle(T_tcp[:-1, :3, :3], T_tcp[1:, :3, :3])
             with np.errstate(divide="ignore", invalid="ignore"):
                 move_dt = np.where(by_angle, angle / np.where(by_angle, omega, 1.0), move_dt)
             timed = timed | by_angle

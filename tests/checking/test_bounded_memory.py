@@ -1,0 +1,91 @@
+"""The render's and the check's per-move numbers taken in bounded blocks (issue 17): the TCP chords and
+angles of a program's joints, the replay's joint steps and the check's joint steps are, bit for bit,
+those of whole arrays at once."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import robopp.checking.report as report_module
+import robopp.timing._replay as replay_module
+from robopp.checking.report import step_row
+from robopp.limits import DEFAULT_LIMITS
+from robopp.robot.cell import tcp_poses
+from robopp.robot.chain import ChainKinematics
+from robopp.robot.profile import load_profile
+from robopp.timing import replay_speeds
+from robopp.timing._replay import tcp_chords_and_angles, tcp_moves
+from robopp.toolpath import MotionKind
+
+pytestmark = pytest.mark.filterwarnings("ignore::robopp.errors.UnverifiedValueWarning")
+
+
+def _joints(profile, n: int, seed: int):
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(0.8 * profile.q_min, 0.8 * profile.q_max, (n, 6))
+    kind = np.where(rng.random(n) < 0.3, MotionKind.RAPID, MotionKind.FEED).astype(np.int8)
+    kind[0] = MotionKind.RAPID
+    return q, kind
+
+
+def _bits(*arrays) -> list[bytes]:
+    return [np.ascontiguousarray(a).tobytes() for a in arrays]
+
+
+@pytest.mark.parametrize("chain", [False, True])
+def test_tcp_moves_in_blocks_are_those_of_all_the_poses_at_once(monkeypatch, chain):
+    profile = load_profile("mh80")
+    if chain:
+        profile = replace(profile, kinematics=ChainKinematics(profile.chain))
+    q, _ = _joints(profile, 53, seed=1)
+    whole = tcp_chords_and_angles(tcp_poses(profile.kinematics, q, profile.T_flange_tcp))
+    for block in (1, 2, 7, 52, 53, 4096):
+        monkeypatch.setattr(replay_module, "POSE_BLOCK", block)
+        assert _bits(*tcp_moves(profile.kinematics, q, profile.T_flange_tcp)) == _bits(*whole), f"blocks of {block}"
+    chord, angle = tcp_moves(profile.kinematics, q, profile.T_flange_tcp, angles=False)
+    assert _bits(chord) == _bits(whole[0]) and angle is None
+
+
+def test_the_angles_asked_for_alone_are_those_of_all_moves():
+    profile = load_profile("mh80")
+    q, _ = _joints(profile, 40, seed=2)
+    T = tcp_poses(profile.kinematics, q, profile.T_flange_tcp)
+    turns = np.random.default_rng(3).random(40) < 0.3
+    chord, angle = tcp_chords_and_angles(T)
+    some_chord, some_angle = tcp_chords_and_angles(T, turns)
+    turns[0] = False
+    assert _bits(some_chord) == _bits(chord)
+    assert _bits(some_angle[turns]) == _bits(angle[turns]) and not some_angle[~turns].any()
+
+
+def test_replay_in_blocks_is_the_replay_of_whole_arrays(monkeypatch):
+    profile = load_profile("mh80")
+    q, kind = _joints(profile, 61, seed=4)
+    rng = np.random.default_rng(5)
+    speed = np.where(kind == MotionKind.FEED, rng.uniform(0.01, 0.5, 61), rng.uniform(0.1, 1.0, 61))
+    angular = np.where(rng.random(61) < 0.2, 0.3, np.nan)
+    whole = replay_speeds(profile, q, kind, speed, angular_speed=angular)
+    monkeypatch.setattr(replay_module, "POSE_BLOCK", 4)
+    blocks = replay_speeds(profile, q, kind, speed, angular_speed=angular)
+    given = replay_speeds(profile, q, kind, speed, angular_speed=angular,
+                          tcp=tcp_chords_and_angles(tcp_poses(profile.kinematics, q, profile.T_flange_tcp)))
+    for replay in (blocks, given):
+        assert replay.cycle_time == whole.cycle_time
+        assert _bits(replay.segment_time, replay.joint_ratio, replay.worst_joint, replay.tcp_speed, replay.chord) == \
+            _bits(whole.segment_time, whole.joint_ratio, whole.worst_joint, whole.tcp_speed, whole.chord)
+
+
+def test_the_joint_steps_in_blocks_are_those_of_whole_arrays(monkeypatch):
+    profile = load_profile("lrmate200ic")            # J3 from the horizontal: a conversion per row
+    q, kind = _joints(profile, 70, seed=6)
+    T = tcp_poses(profile.kinematics, q, profile.T_flange_tcp)
+    tight = replace(DEFAULT_LIMITS, max_joint_step=np.radians(0.5), step_length=100.0)   # many over it
+    where = str
+    whole = step_row(profile, q, kind, T, tight, where)
+    assert whole.violations > 5
+    for block in (1, 3, 16):
+        monkeypatch.setattr(report_module, "STEP_BLOCK", block)
+        assert step_row(profile, q, kind, T, tight, where) == whole, f"blocks of {block}"
