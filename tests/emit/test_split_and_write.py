@@ -216,3 +216,19 @@ def test_the_moves_read_back_across_the_files_are_those_of_the_whole_program(mak
     assert by_angle.sum() >= 5                        # VR= moves
     assert read_chord.tobytes() == chord.tobytes()
     assert read_angle[by_angle].tobytes() == angle[by_angle].tobytes() and not read_angle[~by_angle].any()
+
+
+@settings(max_examples=300, deadline=None)
+@given(keys=st.lists(st.integers(0, 12), max_size=25), wanted=st.lists(st.integers(0, 15), max_size=25),
+       names=st.booleans())
+def test_defined_rows_are_the_last_definition_of_each_position(keys, wanted, names):
+    """The readers' table of positions: each wanted key's last row among the keys (-1: none), and the
+    number of distinct keys, as a dictionary built in file order gives them (numbers or KRL names)."""
+    from robopp.emit._common import defined_rows
+
+    if names:
+        keys, wanted = [f"XP{k}" for k in keys], [f"XP{k}" for k in wanted]
+    table = {key: row for row, key in enumerate(keys)}
+    rows, distinct = defined_rows(np.array(keys), np.array(wanted))
+    assert rows.tolist() == [table.get(key, -1) for key in wanted] and rows.dtype == np.int64
+    assert distinct == len(table)

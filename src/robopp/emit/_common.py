@@ -541,8 +541,15 @@ def fixed_pattern(places: int, *, signed: bool = True) -> str:
 def defined_rows(keys, wanted) -> tuple[np.ndarray, int]:
     """Row of the last definition of each of ``wanted`` among ``keys`` (-1: none; a later definition
     of a position replaces an earlier one, as the controller takes it), and how many keys differ."""
-    table = dict(zip(np.asarray(keys).tolist(), range(len(keys))))
-    return np.array([table.get(key, -1) for key in np.asarray(wanted).tolist()], dtype=np.int64), len(table)
+    keys, wanted = np.asarray(keys), np.asarray(wanted)
+    if not len(keys):
+        return np.full(len(wanted), -1, dtype=np.int64), 0
+    order = np.argsort(keys, kind="stable")            # each key's definitions in file order
+    ordered = keys[order]
+    last = np.r_[ordered[1:] != ordered[:-1], True]    # the last definition of each key
+    distinct, rows = ordered[last], order[last]
+    at = np.minimum(np.searchsorted(distinct, wanted), len(distinct) - 1)
+    return np.where(distinct[at] == wanted, rows[at], -1).astype(np.int64), len(distinct)
 
 
 def position_table(kinds: np.ndarray, values: np.ndarray, config: np.ndarray
@@ -1109,12 +1116,22 @@ def _chosen_units(feeds: tuple[SpeedUnit, ...], by_rotation: np.ndarray, fractio
 
 # ----------------------------------------------------------------------------- writing
 
-def _same_name(folder: Path, name: str) -> list[Path]:
-    """Files in ``folder`` named ``name`` but for case (the readers find calls that way)."""
+def _entries_by_name(folder: Path) -> dict[str, list[Path]]:
+    """The entries of ``folder`` by their name in upper case, in listing order ({} for no folder)."""
+    found: dict[str, list[Path]] = {}
     try:
-        return [p for p in folder.iterdir() if p.name.upper() == name.upper() and p.is_file()]
+        for entry in folder.iterdir():
+            found.setdefault(entry.name.upper(), []).append(entry)
     except FileNotFoundError:
-        return []
+        pass
+    return found
+
+
+def _same_name(folder: Path, name: str, entries: dict[str, list[Path]] | None = None) -> list[Path]:
+    """Files in ``folder`` named ``name`` but for case (the readers find calls that way); ``entries``:
+    :func:`_entries_by_name` of ``folder`` when the caller has listed it."""
+    entries = _entries_by_name(folder) if entries is None else entries
+    return [p for p in entries.get(name.upper(), []) if p.is_file()]
 
 
 def _owner(file: Path, suffix: str, profile, parts: list[str]) -> tuple[str | None, str]:
@@ -1183,27 +1200,30 @@ def write_program(files: dict[str, str], path: Path, profile, *, force: bool = F
     emitter = get_emitter(path.suffix) if path.suffix else emitter_for(profile.controller)
     names = list(files)
     targets: dict[Path, str] = {}
-    companions = set()
+    companions, taken = set(), set()
     for name in names:
         stem, dot, extension = name.partition(".")
         target = path.parent / emitter.file_name(stem.upper(), extension if dot else None)
-        if any(t.name.upper() == target.name.upper() for t in targets):
+        if target.name.upper() in taken:
             raise EmitError(profile.controller, f"part {name} would overwrite {target}", str(target))
+        taken.add(target.name.upper())
         targets[target] = files[name]
         if dot:
             companions.add(target)
+    entries = _entries_by_name(path.parent)         # listed once: a program of many parts is not n² stats
+    parts = [n for n in names[1:] if "." not in n]
     if not force:
         for target in targets:
             if target in companions:        # belongs to its program file, whose owner is checked
                 continue
-            for existing in _same_name(target.parent, target.name):
-                owner, what = _owner(existing, emitter.suffix, profile, [n for n in names[1:] if "." not in n])
+            for existing in _same_name(target.parent, target.name, entries):
+                owner, what = _owner(existing, emitter.suffix, profile, parts)
                 if owner is None or owner.upper() != names[0].upper():
                     raise EmitError(profile.controller, f"{existing.name} is {what}; writing {names[0]} would "
                                     f"overwrite it (--force to overwrite)", str(existing))
     # a file it overwrites under another case (part.jbi of an earlier run, where PART.JBI goes) goes too:
     # the controller would see both as one
-    other_case = [existing for target in targets for existing in _same_name(target.parent, target.name)
+    other_case = [existing for target in targets for existing in _same_name(target.parent, target.name, entries)
                   if existing.name != target.name]
     write_files_atomic(targets, newline=newline, durable=durable)
     for existing in other_case:

@@ -384,6 +384,8 @@ _RECTAN_RUN = run_pattern(r"(?:C\d{5}=" + ",".join(fixed_pattern(p) for p in _RE
 _MOVE_WORDS = (("MOVJ C", "0 "), ("MOVL C", "1 "), (" VJ=", " 0 "), (" V=", " 1 "), (" VR=", " 2 "), (" PL=", " "),
                (".", ""))
 _VJ, _V, _VR = 0, 1, 2
+#: The words of a position run -> spaces, for :func:`run_table`: ``C`` and the points out, ``=`` and ``,`` blanks.
+_POSITION_WORDS = str.maketrans("=,", "  ", "C.")
 
 
 def _move_rows(text: str, offset: int, units: tuple[SpeedUnit, SpeedUnit, SpeedUnit]):
@@ -480,7 +482,7 @@ class _JobReader:
         m = (_PULSE_RUN if pulse else _RECTAN_RUN).match(self.text, offset)
         if m is None:
             return None
-        table = run_table(m.group().replace("C", "").replace("=", " ").replace(",", " ").replace(".", ""), 7)
+        table = run_table(m.group().translate(_POSITION_WORDS), 7)
         k = len(table)
         frame = -1 if pulse else state["user"] if state["postype"] == "USER" else -1
         self.positions.add(k, index=table[:, 0], values=table[:, 1:] if pulse else
