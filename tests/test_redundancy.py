@@ -35,6 +35,18 @@ def mh80():
 
 
 @pytest.fixture(scope="module")
+def sample_toolpath(samples_dir):
+    """The sample part (samples/part.cls), its reader's notes on ignored records silenced."""
+    import warnings
+
+    from robopp.pipeline import read_toolpath
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return read_toolpath((samples_dir / "part.cls").read_text(), source="part.cls")
+
+
+@pytest.fixture(scope="module")
 def mh80_offset(mh80):
     return with_cell(mh80, T_flange_tcp=pose_from_xyzwpr(OFFSET_TOOL))
 
@@ -257,6 +269,26 @@ def test_viterbi_resumed_after_bans_is_the_whole_pass(seed):
     for r, w in zip(resumed, whole):
         np.testing.assert_array_equal(r, w)
     assert not np.array_equal(first[1], whole[1])               # the bans changed the chains (the test can fail)
+
+
+@pytest.mark.parametrize("gamma_deg", [0.0, 30.0, 90.0, 200.0])
+@pytest.mark.parametrize("stiff_dir", [None, (0.0, 0.0, 1.0)])
+def test_fixed_gamma_stiffness_is_that_of_the_fixed_plan(mh80, sample_toolpath, gamma_deg, stiff_dir):
+    """The fixed-γ comparison's H is select_poses(objective="fixed")'s to the bit, and where that plan
+    is refused (J5 beyond its limit at 30° and 90° on the sample) it is refused with the same words."""
+    from robopp.redundancy import fixed_gamma_stiffness
+
+    toolpath = sample_toolpath
+    kw = dict(gamma=math.radians(gamma_deg), stiff_dir=stiff_dir)
+    try:
+        want = select_poses(mh80, toolpath, objective="fixed", gamma_map=False, **kw).H
+    except ReachError as error:
+        with pytest.raises(ReachError) as got:
+            fixed_gamma_stiffness(mh80, toolpath, **kw)
+        assert str(got.value) == str(error) and gamma_deg in (30.0, 90.0)
+        return
+    assert gamma_deg not in (30.0, 90.0)
+    np.testing.assert_array_equal(fixed_gamma_stiffness(mh80, toolpath, **kw), want)
 
 
 def _viterbi_every_branch(obj, trans_ok, penalty, twist, shifts, start_cost):

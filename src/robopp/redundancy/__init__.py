@@ -94,7 +94,8 @@ Layout
 - :mod:`~robopp.redundancy.turns`: J4/J6 turns and the point-by-point check of a plan;
 - :mod:`~robopp.redundancy.repair`: the repairs of a plan that fails that check;
 - :mod:`~robopp.redundancy.messages`: why a point is infeasible, and the warnings;
-- :mod:`~robopp.redundancy.plan`: :func:`select_poses`, :func:`path_optimum`, :class:`PoseSelection`;
+- :mod:`~robopp.redundancy.plan`: :func:`select_poses`, :func:`path_optimum`, :func:`fixed_gamma_stiffness`,
+  :class:`PoseSelection`;
 - :mod:`~robopp.redundancy.report`: :func:`pose_table`, :func:`selection_summary`;
 - :mod:`~robopp.redundancy.plot`: :func:`plot_gamma_map`.
 
@@ -106,11 +107,12 @@ Eqs. (13)–(16) and Fig. 6; the path-wide form replaces its point-by-point Eq. 
 
 from robopp.redundancy.dp import ROTATION_COST, SMOOTHNESS
 from robopp.redundancy.messages import margin_incursions
-from robopp.redundancy.plan import MAX_GAMMA_STEP, OBJECTIVES, PoseSelection, path_optimum, select_poses
+from robopp.redundancy.plan import (MAX_GAMMA_STEP, OBJECTIVES, PoseSelection, fixed_gamma_stiffness, path_optimum,
+                                    select_poses)
 from robopp.redundancy.plot import plot_gamma_map
 from robopp.redundancy.problem import feed_directions, tcp_rotation
 from robopp.redundancy.report import pose_table, selection_summary
 
-__all__ = ["OBJECTIVES", "PoseSelection", "select_poses", "path_optimum", "pose_table", "tcp_rotation",
-           "feed_directions", "margin_incursions", "selection_summary", "plot_gamma_map", "MAX_GAMMA_STEP",
+__all__ = ["OBJECTIVES", "PoseSelection", "select_poses", "path_optimum", "fixed_gamma_stiffness", "pose_table",
+           "tcp_rotation", "feed_directions", "margin_incursions", "selection_summary", "plot_gamma_map", "MAX_GAMMA_STEP",
            "ROTATION_COST", "SMOOTHNESS"]

@@ -229,6 +229,21 @@ def path_optimum(profile, toolpath: Toolpath, *, stiff_dir=None, limits: Limits 
 
 
 
+def fixed_gamma_stiffness(profile, toolpath: Toolpath, *, gamma: float = 0.0, stiff_dir=None,
+                          limits: Limits | None = None) -> np.ndarray:
+    """Stiffness along the feed (or ``stiff_dir``) direction H [N/m], shape (n,), at every point of
+    the plan ``select_poses(profile, toolpath, objective="fixed", gamma=gamma, stiff_dir=stiff_dir,
+    limits=limits)`` makes (the same values), without the rest of its :class:`PoseSelection` (the
+    TCP poses, rapid deviations and warnings): a fixed γ to set beside a chosen objective. Raises
+    what that call raises (ReachError where γ = ``gamma`` cannot run the path)."""
+    _, gamma_points = _point_gammas(gamma, "fixed", toolpath.n_points)
+    prob, _ = _make_problem(profile, toolpath, _stiff_directions(toolpath, stiff_dir),
+                            DEFAULT_LIMITS if limits is None else limits)
+    plan = _Plan(np.empty(toolpath.n_points), np.empty(toolpath.n_points, dtype=int), np.empty((toolpath.n_points, 6)))
+    _plan_fixed(prob, toolpath, plan, None, gamma_points, 0.0, 0.0, False, by_stiffness=stiff_dir is not None)
+    return _stiffness_index(prob, plan.q, prob.r)
+
+
 @dataclass
 class _Plan:
     """The plan being built, point by point (filled by :func:`_plan_fixed` or :func:`_plan_chain`)."""
@@ -445,19 +460,28 @@ def _fixed_branch(prob, toolpath, pts, gamma, prefer=None, *, by_stiffness: bool
     ``prefer`` (the branch of the operation before) when it is feasible at every point of the
     operation; else, of the branches that are, the stiffest along ``prob.r`` (summed index H)
     with ``by_stiffness``, or the one nearest the middle of the joint ranges at its first point.
+    Without ``by_stiffness`` the branches are evaluated one at a time in that order, up to the
+    first that is feasible everywhere (the poses of one branch held, not of all).
     """
-    q, ok, H, _ = _evaluate(prob, pts, np.asarray(gamma, dtype=float).reshape(-1, 1), need_H=by_stiffness)
-    ok = ok[:, 0]                                           # (m, B)
+    gam = np.asarray(gamma, dtype=float).reshape(-1, 1)
     if by_stiffness:
-        score = -np.where(ok, H[:, 0], 0.0).sum(axis=0)
+        q, ok, H, _ = _evaluate(prob, pts, gam, need_H=True)
+        score = -np.where(ok[:, 0], H[:, 0], 0.0).sum(axis=0)
+        poses = {pos: (q[:, 0, pos], ok[:, 0, pos]) for pos in range(len(prob.branches))}
     else:
-        score = np.sum(((q[0, 0] - prob.home) / prob.half_range) ** 2, axis=1)
+        score = np.sum(((_evaluate(prob, pts[:1], gam[:1], need_H=False)[0][0, 0] - prob.home)
+                        / prob.half_range) ** 2, axis=1)
+        poses = {}
     order = np.argsort(np.where(np.isnan(score), np.inf, score), kind="stable")
     if prefer is not None:
         order = np.concatenate([[prefer], order[order != prefer]])
     for pos in order:
-        if ok[:, pos].all():
-            return int(pos), (q[:, 0, pos], ok[:, pos])
+        if pos not in poses:
+            q, ok, _, _ = _evaluate(replace(prob, branches=prob.branches[[pos]]), pts, gam, need_H=False)
+            poses[pos] = (q[:, 0, 0], ok[:, 0, 0])
+        if poses[pos][1].all():
+            return int(pos), poses[pos]
+    ok = np.stack([poses[pos][1] for pos in range(len(prob.branches))], axis=1)
     pos = int(max(order, key=lambda p_: ok[:, p_].sum()))
     bad = pts[~ok[:, pos]]
     i = int(bad[0])
