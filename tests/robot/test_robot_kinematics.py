@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from robopp.robot.kinematics import (
     N_BRANCHES, branch_of, elbow_singularity_measure, fk, ik, jacobian, near_elbow_singularity,
-    near_wrist_singularity, shoulder_singularity_distance, within_limits, wrap_to_reference,
-    wrist_singularity_measure)
+    near_wrist_singularity, shoulder_singularity_distance, within_limits, wrap_angle,
+    wrap_to_reference, wrist_singularity_measure)
 from robopp.robot.profile import load_profile
 
 from xacro_reader import SHARED_URDF, XACRO_OF, fk_base_tool0, read_joints, revolute
@@ -221,3 +223,23 @@ def test_wrap_to_reference():
     # J4 -170 -> 190; J6 10 -> 370 would be outside, the best inside is 10.
     np.testing.assert_allclose(out, [[170, 0, 200, 190, 0, 10]], atol=1e-9)
     np.testing.assert_allclose(np.degrees(wrap_to_reference(q, ref)), [[-190, 0, 200, 190, 0, 730]], atol=1e-9)
+
+
+_ANGLES = st.floats(allow_nan=True, allow_infinity=True, width=64) | st.sampled_from(
+    [k * np.pi for k in range(-9, 10)] + [np.nextafter(k * np.pi, d) for k in range(-9, 10) for d in (-np.inf, np.inf)]
+    + [0.0, -0.0, 5e-324, -5e-324])
+
+
+@given(st.lists(_ANGLES, min_size=1, max_size=40))
+def test_wrap_angle_is_the_modulo_formula_to_the_bit(values):
+    """wrap_angle (fmod and Python's sign rule) gives exactly (a + pi) % (2 pi) - pi, on arrays, in
+    place and on a single value, including multiples of pi, their neighbours, zeros and non-finite values."""
+    a = np.array(values)
+    with np.errstate(invalid="ignore"):
+        want = (a + np.pi) % (2.0 * np.pi) - np.pi
+        got, in_place = wrap_angle(a), a.copy()
+        wrap_angle(in_place, out=in_place)
+        single = wrap_angle(float(a[0]))
+    np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
+    np.testing.assert_array_equal(in_place.view(np.int64), want.view(np.int64))
+    assert np.float64(single).view(np.int64) == want[:1].view(np.int64)[0]

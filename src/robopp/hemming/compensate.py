@@ -429,10 +429,12 @@ def trial_pose_difference(setup: HemSetup, q_program: np.ndarray, trial: Trial) 
     ``q_program`` (n, 6) at the trial's arc lengths (interpolated along the path; whole turns
     apart count as equal), with the trial row and the joint index (0-5) where it is; (0, 0, 0)
     without logged joints."""
+    from robopp.robot.kinematics import wrap_angle
+
     if trial.q is None:
         return 0.0, 0, 0
     program = np.column_stack([np.interp(trial.s, setup.s, q_program[:, j]) for j in range(6)])
-    diff = np.abs((np.asarray(trial.q, float) - program + np.pi) % (2 * np.pi) - np.pi)   # turns: the same pose
+    diff = np.abs(wrap_angle(np.asarray(trial.q, float) - program))   # turns: the same pose
     row, joint = np.unravel_index(int(np.argmax(diff)), diff.shape)
     return float(diff[row, joint]), int(row), int(joint)
 

@@ -13,6 +13,7 @@ import numpy as np
 from robopp.errors import StepBoundError
 from robopp.redundancy.messages import _no_gamma_error
 from robopp.redundancy.problem import _CHUNK, _evaluate, _joint_move, _Problem, _rapid_excess, tcp_rotation
+from robopp.robot.kinematics import wrap_angle
 from robopp.toolpath import Toolpath
 
 _STIFFNESS = ("stiffness", "stiffness-min")           # the objectives that maximise H
@@ -273,9 +274,7 @@ def _step_transitions(ok_from, ok_to, q_from, q_to, wraps, limit, tw_steps, shif
             for j in range(6):                                  # one joint at a time: small temporaries
                 np.subtract(q_to[j][r], q_rep[j][r, :, start:start + G], out=d)
                 if wraps[j]:
-                    np.add(d, np.pi, out=d)
-                    np.remainder(d, 2 * np.pi, out=d)
-                    np.subtract(d, np.pi, out=d)
+                    wrap_angle(d, out=d)
                 np.abs(d, out=d)
                 if j == 0:
                     largest[...] = d
@@ -401,7 +400,7 @@ def _start_cost(st: _Steps, objective, flat, start_gamma, gamma0, lam, mu) -> np
         return start
     if start_gamma is not None or objective == "min-rotation" or flat:
         centre = start_gamma if start_gamma is not None else gamma0
-        dg = (st.grid - centre + np.pi) % (2 * np.pi) - np.pi
+        dg = wrap_angle(st.grid - centre)
         return mu * np.abs(dg) + lam * dg ** 2
     return np.zeros(G)
 

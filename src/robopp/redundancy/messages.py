@@ -11,9 +11,9 @@ import numpy as np
 
 from robopp.errors import ReachError, RobotppError, StepBoundError
 from robopp.limits import DEFAULT_LIMITS, Limits
-from robopp.redundancy.problem import (_evaluate, _flange_poses, _Problem, _singularity_angles, _wrap,
+from robopp.redundancy.problem import (_evaluate, _flange_poses, _Problem, _singularity_angles,
                                        _wrist_distance)
-from robopp.robot.kinematics import elbow_singularity_measure, wrist_singularity_measure
+from robopp.robot.kinematics import elbow_singularity_measure, wrap_angle, wrist_singularity_measure
 from robopp.toolpath import Toolpath
 
 
@@ -157,7 +157,7 @@ def _no_gamma_error(prob, toolpath, bad, grid) -> ReachError:
     else:
         head = f"a joint limit is in the way at {toolpath.where(i)} for every γ; {place}. "
     return ReachError(bad, f"{head}{toolpath.where(i)}: no γ (grid of {len(grid)}) is feasible in any allowed IK "
-                           f"branch; nearest at γ = {math.degrees(_wrap(g)):.0f}°: {text}{more}")
+                           f"branch; nearest at γ = {math.degrees(wrap_angle(g)):.0f}°: {text}{more}")
 
 
 
@@ -193,7 +193,7 @@ def _fine_error(prob, toolpath, a, qm, failure, gam, bpos, objective) -> ReachEr
         i = int(what[0])
         _, text = _reason(prob, i, float(gam[i]), int(bpos[i]))
         return ReachError(what, (
-            f"{toolpath.where(i)}: {text} at γ = {math.degrees(_wrap(gam[i])):.1f}°, "
+            f"{toolpath.where(i)}: {text} at γ = {math.degrees(wrap_angle(gam[i])):.1f}°, "
             f"IK branch {int(prob.branches[bpos[i]])} (objective {objective})" + _listing(toolpath, what)))
     if kind == "turns":
         return ReachError([a], f"{toolpath.where(a)}: {what[1]}")
@@ -247,8 +247,8 @@ def _reconfiguration(prob, toolpath, a, q_before, q_after, old_pos, new_pos, gam
         head = (f"IK branch {int(prob.branches[old_pos])} → {int(prob.branches[new_pos])} at the rapid to "
                 f"{toolpath.where(a)}")
     else:
-        head = (f"the arm reconfigures at the rapid to {toolpath.where(a)} (γ {math.degrees(_wrap(gammas[0])):.0f}° "
-                f"→ {math.degrees(_wrap(gammas[1])):.0f}°, IK branch {int(prob.branches[new_pos])})")
+        head = (f"the arm reconfigures at the rapid to {toolpath.where(a)} (γ {math.degrees(wrap_angle(gammas[0])):.0f}° "
+                f"→ {math.degrees(wrap_angle(gammas[1])):.0f}°, IK branch {int(prob.branches[new_pos])})")
     return f"{head}: {why}; the joint move there turns J{j + 1} by {dq[j]:.0f}°"
 
 

@@ -15,10 +15,11 @@ from robopp.limits import DEFAULT_LIMITS, Limits
 from robopp.redundancy.dp import _MAX_SHIFT, _STIFFNESS, ROTATION_COST, SMOOTHNESS, _sample_points, _solve_run
 from robopp.redundancy.messages import (_death_reason, _fine_error, _fixed_text, _flat_warning, _listing,
                                         _margin_warnings, _operation_name, _reason, _reconfiguration, _swing_warnings)
-from robopp.redundancy.problem import (_evaluate, _make_problem, _moves, _rapid_excess, _stiffness_index, _wrap,
+from robopp.redundancy.problem import (_evaluate, _make_problem, _moves, _rapid_excess, _stiffness_index,
                                        feed_directions, tcp_rotation)
 from robopp.redundancy.repair import _fewer_turns, _fine_repaired
 from robopp.redundancy.turns import _fine
+from robopp.robot.kinematics import wrap_angle
 from robopp.toolpath import MotionKind, Toolpath
 
 OBJECTIVES = ("stiffness", "stiffness-min", "min-rotation", "fixed")
@@ -205,7 +206,7 @@ def _bounded(profile, toolpath: Toolpath, *, objective, max_gamma_step, **kw) ->
         where = error.indices[0] if len(error.indices) else 0
     sel = _select_poses(profile, toolpath, objective=objective, max_gamma_step=math.inf, **kw)
     cut = np.asarray(toolpath.kind[1:]) != MotionKind.RAPID
-    if not np.any(np.abs(_wrap(np.diff(sel.gamma)))[cut] > max_gamma_step + 1e-9):
+    if not np.any(np.abs(wrap_angle(np.diff(sel.gamma)))[cut] > max_gamma_step + 1e-9):
         return sel
     return replace(sel, warnings=sel.warnings + [
         f"γ turns by more than {math.degrees(max_gamma_step):.0f}° between neighbouring points near "
@@ -445,11 +446,11 @@ def _selection(profile, toolpath, prob, z_user, plan: _Plan, feed, grid, objecti
     T_ut[:, :3, :3], T_ut[:, :3, 3], T_ut[:, 3, 3] = tcp_rotation(z_user, plan.gamma), toolpath.p, 1.0
     have_map = gamma_map and len(plan.map_idx) > 0
     return PoseSelection(
-        q=q, gamma=_wrap(plan.gamma), branch=prob.branches[plan.bpos], H=H, T_user_tcp=T_ut,
+        q=q, gamma=wrap_angle(plan.gamma), branch=prob.branches[plan.bpos], H=H, T_user_tcp=T_ut,
         T_base_workpiece=profile.T_base_workpiece, feed_dir=feed, objective=objective, warnings=warns,
         limits=prob.limits, rapid_deviation=rapid_dev,
         map_index=np.concatenate(plan.map_idx) if have_map else np.zeros(0, dtype=int),
-        map_gamma=_wrap(grid) if have_map else np.zeros(0),
+        map_gamma=wrap_angle(grid) if have_map else np.zeros(0),
         map_H=np.concatenate(plan.map_H) if have_map else np.zeros((0, len(grid))))
 
 

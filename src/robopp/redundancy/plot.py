@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from robopp.fileio import save_figure
+from robopp.robot.kinematics import wrap_angle
 from robopp.toolpath import MotionKind
 
 __all__ = ["plot_gamma_map"]
@@ -70,7 +71,7 @@ def _gamma_events(selection, toolpath) -> dict[str, np.ndarray]:
     if len(gamma) < 2:
         return {name: np.zeros(0, dtype=int) for name in _EVENTS} | {"axial": axial}
     rapid = np.asarray(toolpath.kind)[1:] == MotionKind.RAPID
-    turned = np.abs((np.diff(gamma) + np.pi) % (2 * np.pi) - np.pi) >= _BIG_TURN - 1e-6
+    turned = np.abs(wrap_angle(np.diff(gamma))) >= _BIG_TURN - 1e-6
     dq = np.abs(np.diff(np.asarray(selection.q, dtype=float), axis=0))
     return {
         "cut_turn": np.flatnonzero(turned & ~rapid) + 1,

@@ -16,7 +16,7 @@ import numpy as np
 
 from robopp.limits import RAPID_SAMPLES, RAPID_SLACK, Limits, margin_cost, rapid_corridor, step_bound
 from robopp.robot.cell import jacobian_tcp, tcp_positions
-from robopp.robot.kinematics import elbow_singularity_measure, ik, wrist_singularity_measure
+from robopp.robot.kinematics import elbow_singularity_measure, ik, wrap_angle, wrist_singularity_measure
 from robopp.stiffness.compliance import translational_feed_stiffness
 from robopp.toolpath import MotionKind, Toolpath
 
@@ -271,7 +271,7 @@ def _evaluate(prob: _Problem, idx: np.ndarray, gam: np.ndarray, need_H: bool):
         qs = qs[:, prob.branches]
         if prob.windowed.any():
             centre = prob.window_centre[prob.windowed]
-            qs[..., prob.windowed] = centre + _wrap(qs[..., prob.windowed] - centre)
+            qs[..., prob.windowed] = centre + wrap_angle(qs[..., prob.windowed] - centre)
         k = len(qs) // g
         q[s:s + k] = qs.reshape(k, g, B, 6)
         feasible, c = _feasible(prob, qs)
@@ -293,16 +293,10 @@ def _evaluate(prob: _Problem, idx: np.ndarray, gam: np.ndarray, need_H: bool):
 
 
 
-def _wrap(a):
-    """Angles [rad] wrapped to [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
-
-
-
 def _joint_move(prob: _Problem, q0: np.ndarray, q1: np.ndarray):
     """(q0, dq): start and change (k, 6) [rad] of the joint move q0 -> q1, wrapping joints the short way."""
     dq = q1 - q0
-    dq[:, prob.wraps] = _wrap(dq[:, prob.wraps])
+    dq[:, prob.wraps] = wrap_angle(dq[:, prob.wraps])
     return q0, dq
 
 

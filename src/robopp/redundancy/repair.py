@@ -12,8 +12,9 @@ import numpy as np
 
 from robopp.errors import ReachError
 from robopp.redundancy.dp import _solve_run
-from robopp.redundancy.problem import _evaluate, _Problem, _wrap
+from robopp.redundancy.problem import _evaluate, _Problem
 from robopp.redundancy.turns import _fine, _in_one_turn
+from robopp.robot.kinematics import wrap_angle
 
 
 def _repair_window(sub, toolpath, z_user, move, i, a, gam_run, *, lam, mu, **kw) -> bool:
@@ -39,7 +40,7 @@ def _repair_window(sub, toolpath, z_user, move, i, a, gam_run, *, lam, mu, **kw)
                 e0, e1 = max(w0 - 1, a), min(w1 + 1, a + len(gam_run))
                 q, ok, _, _ = _evaluate(sub, np.arange(e0, e1), trial[e0 - a:e1 - a, None], need_H=False)
                 dq = np.diff(q[:, 0, 0], axis=0)
-                dq[:, sub.wraps] = _wrap(dq[:, sub.wraps])
+                dq[:, sub.wraps] = wrap_angle(dq[:, sub.wraps])
                 if ok.all() and np.all(np.abs(dq) <= sub.pair_bound[e0:e1 - 1, None] + 1e-9):
                     gam_run[:] = trial
                     return True

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from robopp.robot.kinematics import wrap_angle
 from robopp.robot.opw_fit import fit_opw, joint_lines
 from robopp.robot.transforms import invert_transform, matrix_from_axis_angle
 
@@ -170,7 +171,7 @@ class ChainKinematics:
             found = self._newton(q_retry, target[retry], seeded_retry) & (self.branch_of(q_retry) == branch[retry])
             q[retry[found]] = q_retry[found]
             good[retry[found]] = True
-        q = (q + np.pi) % (2.0 * np.pi) - np.pi
+        q = wrap_angle(q)
         q[q >= np.pi] -= 2.0 * np.pi           # (-pi - 1e-17) % 2pi rounds to 2pi
         good &= self.branch_of(q) == branch    # wrapping can flip the sign of a J5 of ~1e-16
         q[~good] = np.nan

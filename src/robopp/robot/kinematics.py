@@ -127,9 +127,23 @@ def _on_chain(method, q, *args):
     return out[0] if single else out
 
 
-def _wrap(a):
-    """Angles wrapped to [-pi, pi)."""
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
+_TWO_PI = 2.0 * np.pi
+
+
+def wrap_angle(a, out=None):
+    """Angles [rad] wrapped to [-pi, pi): ``(a + pi) % (2 pi) - pi`` to the bit, without numpy's float
+    ``%``, which computes the quotient as well (the planner wraps millions of joint values).
+
+    ``fmod`` then Python's sign rule (a negative remainder moved up by 2 pi); a remainder of -0.0,
+    which ``%`` gives as +0.0, is the same after ``- pi``. ``out``: an array to write into (may be ``a``).
+    """
+    m = np.add(a, np.pi, out=out)
+    if not isinstance(m, np.ndarray):
+        m = np.asarray(m)
+    np.fmod(m, _TWO_PI, out=m)
+    np.add(m, _TWO_PI, out=m, where=m < 0.0)
+    np.subtract(m, np.pi, out=m)
+    return m if m.ndim else m[()]
 
 
 def _rz(a):
@@ -238,7 +252,7 @@ def ik(kin: OPWParameters, T_base_flange, *, tol: float = 1e-9, shoulders=(0, 1)
                                                      t6[:, column] - flip], axis=-1)
             ok[:, 2 * arm + wrist] = arm_ok[:, column]
     q = np.full((len(T), 8, 6), np.nan)
-    q[:, solved] = _wrap(kin.q_from_theta(theta))
+    q[:, solved] = wrap_angle(kin.q_from_theta(theta))
     q[~ok] = np.nan
     if single:
         return q[0], ok[0]
