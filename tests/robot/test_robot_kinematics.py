@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 
 from robopp.robot.kinematics import (
     N_BRANCHES, branch_of, elbow_singularity_measure, fk, ik, jacobian, near_elbow_singularity,
-    near_wrist_singularity, shoulder_singularity_distance, within_limits, wrap_angle,
-    wrap_to_reference, wrist_singularity_measure)
+    near_wrist_singularity, shoulder_singularity_distance, turn_remainder, within_limits,
+    wrap_angle, wrap_to_reference, wrist_singularity_measure)
 from robopp.robot.profile import load_profile
 
 from xacro_reader import SHARED_URDF, XACRO_OF, fk_base_tool0, read_joints, revolute
@@ -233,7 +233,8 @@ _ANGLES = st.floats(allow_nan=True, allow_infinity=True, width=64) | st.sampled_
 @given(st.lists(_ANGLES, min_size=1, max_size=40))
 def test_wrap_angle_is_the_modulo_formula_to_the_bit(values):
     """wrap_angle (fmod and Python's sign rule) gives exactly (a + pi) % (2 pi) - pi, on arrays, in
-    place and on a single value, including multiples of pi, their neighbours, zeros and non-finite values."""
+    place and on a single value, and turn_remainder exactly a % (2 pi), including multiples of pi,
+    their neighbours, zeros and non-finite values."""
     a = np.array(values)
     with np.errstate(invalid="ignore"):
         want = (a + np.pi) % (2.0 * np.pi) - np.pi
@@ -243,3 +244,5 @@ def test_wrap_angle_is_the_modulo_formula_to_the_bit(values):
     np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
     np.testing.assert_array_equal(in_place.view(np.int64), want.view(np.int64))
     assert np.float64(single).view(np.int64) == want[:1].view(np.int64)[0]
+    with np.errstate(invalid="ignore"):
+        np.testing.assert_array_equal(turn_remainder(a).view(np.int64), np.mod(a, 2.0 * np.pi).view(np.int64))

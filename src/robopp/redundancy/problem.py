@@ -16,7 +16,8 @@ import numpy as np
 
 from robopp.limits import RAPID_SAMPLES, RAPID_SLACK, Limits, margin_cost, rapid_corridor, step_bound
 from robopp.robot.cell import jacobian_tcp, tcp_positions
-from robopp.robot.kinematics import elbow_singularity_measure, ik, wrap_angle, wrist_singularity_measure
+from robopp.robot.kinematics import (elbow_singularity_measure, ik, turn_remainder, wrap_angle,
+                                     wrist_singularity_measure)
 from robopp.stiffness.compliance import translational_feed_stiffness
 from robopp.toolpath import MotionKind, Toolpath
 
@@ -196,7 +197,7 @@ def _limit_distance(prob: _Problem, q: np.ndarray) -> np.ndarray:
     d = np.minimum(q - lo, hi - q)
     if w.any():
         lo_w, hi_w = lo[w], hi[w]
-        v = lo_w + np.mod(q[:, w] - lo_w, 2 * np.pi)               # lowest turn at or above the lower limit
+        v = lo_w + turn_remainder(q[:, w] - lo_w)                  # lowest turn at or above the lower limit
         best = np.full(v.shape, -np.inf)
         for turn in 2 * np.pi * np.arange(3):                      # that turn and the next two, where inside
             t = v + turn

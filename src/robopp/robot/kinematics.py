@@ -130,18 +130,23 @@ def _on_chain(method, q, *args):
 _TWO_PI = 2.0 * np.pi
 
 
-def wrap_angle(a, out=None):
-    """Angles [rad] wrapped to [-pi, pi): ``(a + pi) % (2 pi) - pi`` to the bit, without numpy's float
-    ``%``, which computes the quotient as well (the planner wraps millions of joint values).
+def turn_remainder(a, out=None) -> np.ndarray:
+    """``a % (2 pi)`` [rad] in [0, 2 pi) to the bit, without numpy's float ``%``, which computes the
+    quotient as well (the planner reduces millions of joint values): ``fmod``, then Python's sign
+    rule (a negative remainder moved up by 2 pi, -0.0 made +0.0). ``out``: an array to write into
+    (may be ``a``)."""
+    m = np.fmod(a, _TWO_PI, out=out)
+    np.add(m, _TWO_PI, out=m, where=m < 0.0)
+    return np.add(m, 0.0, out=m)
 
-    ``fmod`` then Python's sign rule (a negative remainder moved up by 2 pi); a remainder of -0.0,
-    which ``%`` gives as +0.0, is the same after ``- pi``. ``out``: an array to write into (may be ``a``).
-    """
+
+def wrap_angle(a, out=None):
+    """Angles [rad] wrapped to [-pi, pi): ``(a + pi) % (2 pi) - pi`` to the bit (:func:`turn_remainder`).
+    ``out``: an array to write into (may be ``a``); a single value gives a numpy float."""
     m = np.add(a, np.pi, out=out)
     if not isinstance(m, np.ndarray):
         m = np.asarray(m)
-    np.fmod(m, _TWO_PI, out=m)
-    np.add(m, _TWO_PI, out=m, where=m < 0.0)
+    turn_remainder(m, out=m)
     np.subtract(m, np.pi, out=m)
     return m if m.ndim else m[()]
 
