@@ -42,8 +42,9 @@ def tcp_poses(kinematics, q, T_flange_tcp: np.ndarray) -> np.ndarray:
 
 
 def tcp_positions(kinematics, q, T_flange_tcp: np.ndarray) -> np.ndarray:
-    """TCP positions in the robot base frame [m], shape (n, 3); see :func:`tcp_poses`."""
-    return tcp_poses(kinematics, q, T_flange_tcp)[:, :3, 3]
+    """TCP positions in the robot base frame [m], shape (n, 3), contiguous (not a view that would keep
+    the (n, 4, 4) poses alive); see :func:`tcp_poses`."""
+    return np.ascontiguousarray(tcp_poses(kinematics, q, T_flange_tcp)[:, :3, 3])
 
 
 def flange_poses(T_user_tcp: np.ndarray, T_base_workpiece: np.ndarray, T_flange_tcp: np.ndarray) -> np.ndarray:

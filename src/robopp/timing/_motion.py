@@ -281,7 +281,7 @@ def _time_feed_run(first: int, last: int, motion: _Motion, segment_time: np.ndar
 
     where = _where(first - 1, last, motion.places, "feed run")
     q = motion.q[first - 1:last + 1]
-    p = np.ascontiguousarray(tcp_positions(motion.kinematics, q, motion.T_flange_tcp))
+    p = tcp_positions(motion.kinematics, q, motion.T_flange_tcp)
     step = path_steps(np.diff(q, axis=0), np.diff(p, axis=0))
     moves = step >= MIN_STEP
     if not moves.any():
