@@ -87,7 +87,9 @@ import robopp.pipeline as pipeline
 import robopp.rapids as rapids
 from robopp.emit import write_program
 from robopp.robot.profile import load_profile
+from robopp.blas import single_blas_thread
 stages = {"imports": time.perf_counter() - start}
+single_blas_thread()                  # as the command line runs
 source, robot, objective, out = sys.argv[1:5]
 warnings.simplefilter("ignore")
 
@@ -163,10 +165,12 @@ def profile_in_process(text: str, robot: str, objective: str, folder: Path, top:
     """cProfile of read + convert + write of ``text``: the top entries by cumulative and own time."""
     import warnings
 
+    from robopp.blas import single_blas_thread
     from robopp.emit import write_program
     from robopp.pipeline import ConvertOptions, convert_toolpath, read_toolpath
     from robopp.robot.profile import load_profile
 
+    single_blas_thread()                  # as the command line runs
     profile = load_profile(robot)
     options = ConvertOptions(objective=objective)
     profiler = cProfile.Profile()
