@@ -129,6 +129,15 @@ def _elbow_and_shoulder(kin, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
     return L, E, W
 
 
+def _distinct_rows(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The first row of each distinct row of ``a`` (n, k), bit for bit, and for each row the index
+    of its own among them: ``a[first][inverse]`` is ``a``."""
+    a = np.ascontiguousarray(a)
+    keys = a.view(np.dtype((np.void, a.dtype.itemsize * a.shape[1]))).reshape(-1)
+    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    return first, inverse.reshape(-1)
+
+
 def arm_sides(kin, q) -> ArmSides:
     """Front/back and elbow up/down of joint positions.
 
@@ -145,10 +154,14 @@ def arm_sides(kin, q) -> ArmSides:
         Arrays of shape (n,) (or scalars' shape (1,) for a single pose).
     """
     q = np.atleast_2d(np.asarray(q, dtype=float))
-    ref = q.copy()
+    # the wrist centres depend on S, L, U alone and those of the reference pose on S alone: each
+    # distinct arm and each distinct S once (the IK branches of a pose share them, 4 and 2 of 8)
+    arm, arm_at = _distinct_rows(q[:, :3])
+    shoulder, shoulder_at = _distinct_rows(q[:, :1])
+    ref = q[shoulder]
     ref[:, 1:3] = 0.0
-    L, E, W = _elbow_and_shoulder(kin, q)
-    L0, E0, W0 = _elbow_and_shoulder(kin, ref)
+    L, E, W = (v[arm_at] for v in _elbow_and_shoulder(kin, q[arm]))
+    L0, E0, W0 = (v[shoulder_at] for v in _elbow_and_shoulder(kin, ref))
     forward = W0[:, :2]
     front = np.einsum("ij,ij->i", W[:, :2], forward) >= 0.0
     # Arm-plane normal fixed by the reference pose (it turns with q1 only).
