@@ -93,7 +93,10 @@ def test_ik_round_trip_10000_poses(profile):
     np.testing.assert_array_equal(branch_of(kin, Q[ok]), index[ok])
 
 
-def test_ik_of_one_shoulder_is_those_branches_of_all_eight(profile):
+@pytest.mark.parametrize("wanted", [[0, 1, 2, 3], [4, 5, 6, 7], [0], [3], [6], [1, 4], [2, 3, 5]])
+def test_ik_of_some_branches_is_those_branches_of_all_eight(profile, wanted):
+    """Asking for some branches solves their arms (both wrists each) bit for bit as asking for all
+    eight; the other arms' branches come back NaN and not ok."""
     kin = profile.kinematics
     rng = np.random.default_rng(8)
     q = rng.uniform(profile.q_min, profile.q_max, (2_000, 6))
@@ -101,13 +104,12 @@ def test_ik_of_one_shoulder_is_those_branches_of_all_eight(profile):
     T = fk(kin, q)
     T[::7, :3, 3] *= 3.0                                       # some out of reach
     Q, ok = ik(kin, T)
-    for shoulder in (0, 1):
-        Qs, oks = ik(kin, T, shoulders=[shoulder])
-        mine = slice(4 * shoulder, 4 * shoulder + 4)
-        other = slice(4 - 4 * shoulder, 8 - 4 * shoulder)
-        np.testing.assert_array_equal(Qs[:, mine], Q[:, mine])          # bit for bit, NaN where unreachable
-        np.testing.assert_array_equal(oks[:, mine], ok[:, mine])
-        assert np.isnan(Qs[:, other]).all() and not oks[:, other].any()
+    Qs, oks = ik(kin, T, branches=wanted)
+    mine = sorted({2 * (b // 2) + w for b in wanted for w in (0, 1)})
+    other = [b for b in range(8) if b not in mine]
+    np.testing.assert_array_equal(Qs[:, mine], Q[:, mine])              # bit for bit, NaN where unreachable
+    np.testing.assert_array_equal(oks[:, mine], ok[:, mine])
+    assert np.isnan(Qs[:, other]).all() and not oks[:, other].any()
 
 
 def test_ik_single_pose_and_unreachable(profile):

@@ -265,10 +265,9 @@ def _evaluate(prob: _Problem, idx: np.ndarray, gam: np.ndarray, need_H: bool):
     ok = np.empty((m, g, B), dtype=bool)
     cost = np.zeros((m, g, B))
     rows = max(1, _CHUNK // g)
-    shoulders = np.unique(np.asarray(prob.branches) // 4)      # the IK solves only the shoulders allowed
     for s in range(0, m, rows):
         T = _flange_poses(prob, idx[s:s + rows], gam[s:s + rows]).reshape(-1, 4, 4)
-        qs, oks = ik(prob.kin, T, shoulders=shoulders)
+        qs, oks = ik(prob.kin, T, branches=prob.branches)       # only the allowed branches' arms solved
         qs = qs[:, prob.branches]
         if prob.windowed.any():
             centre = prob.window_centre[prob.windowed]

@@ -211,7 +211,7 @@ def fk(kin: OPWParameters, q) -> np.ndarray:
     return T[0] if single else T
 
 
-def ik(kin: OPWParameters, T_base_flange, *, tol: float = 1e-9, shoulders=(0, 1)):
+def ik(kin: OPWParameters, T_base_flange, *, tol: float = 1e-9, branches=range(N_BRANCHES)):
     """All eight inverse-kinematics branches (joint limits not applied).
 
     Parameters
@@ -222,10 +222,10 @@ def ik(kin: OPWParameters, T_base_flange, *, tol: float = 1e-9, shoulders=(0, 1)
     tol : float
         Slack on the OPW arm's reach test (cosines up to ``1 + tol`` are clipped to 1); chain
         kinematics accept solutions within :data:`robopp.robot.chain.IK_TOLERANCE` instead.
-    shoulders : sequence of int
-        Which shoulders to solve (0: in front, branches 0-3; 1: at the back, 4-7); the branches
-        of the others come back NaN and not ``ok``, the solved ones as when all are asked. Chain
-        kinematics solve all eight.
+    branches : sequence of int
+        The branches wanted (default all eight): only their arms (shoulder and elbow, ``branch // 2``)
+        are solved, each with both wrists; the branches of the other arms come back NaN and not
+        ``ok``, the solved ones as when all are asked. Chain kinematics solve all eight.
 
     Returns
     -------
@@ -243,7 +243,7 @@ def ik(kin: OPWParameters, T_base_flange, *, tol: float = 1e-9, shoulders=(0, 1)
         q, ok = kin.ik(T)
         return (q[0], ok[0]) if single else (q, ok)
     R = T[:, :3, :3]
-    arms = [2 * shoulder + elbow for shoulder in sorted(set(shoulders)) for elbow in (0, 1)]
+    arms = sorted({int(b) // 2 for b in branches})
     t1, t2, t3, arm_ok = _arm_solutions(kin, T[:, :3, 3] - kin.c4 * R[:, :, 2], arms, tol)
     t4, t5, t6 = _wrist_solutions(t1, t2, t3, R)
     solved = [2 * arm + wrist for arm in arms for wrist in (0, 1)]
@@ -286,7 +286,7 @@ def _arm_solutions(kin: OPWParameters, c: np.ndarray, arms: list[int], tol: floa
     t3 = np.empty((n, 4))
     arm_ok = np.zeros((n, 4), dtype=bool)
     for shoulder, (radial, sgn, th1) in enumerate(((nx1, 1.0, t1_front), (nx1 + 2.0 * a1, -1.0, t1_back))):
-        if 2 * shoulder not in arms:
+        if 2 * shoulder not in arms and 2 * shoulder + 1 not in arms:
             continue
         s_2 = radial * radial + dz * dz
         s = np.sqrt(s_2)
