@@ -121,12 +121,13 @@ def _turned(q: np.ndarray, axis: int, angle: float) -> np.ndarray:
     return out
 
 
-def _elbow_and_shoulder(kin, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    W = _wrist_centre(kin, q)
+def _circles(kin, q: np.ndarray, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 3) centres of the circles the wrist centre ``W`` of each pose runs on when L turns (the
+    shoulder's) and when U turns (the elbow's), each through three wrist centres 120° apart."""
     step = 2.0 * np.pi / 3.0
     E = _circle_centre(W, _wrist_centre(kin, _turned(q, 2, step)), _wrist_centre(kin, _turned(q, 2, 2 * step)))
     L = _circle_centre(W, _wrist_centre(kin, _turned(q, 1, step)), _wrist_centre(kin, _turned(q, 1, 2 * step)))
-    return L, E, W
+    return L, E
 
 
 def _distinct_rows(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -153,21 +154,35 @@ def arm_sides(kin, q) -> ArmSides:
     ArmSides
         Arrays of shape (n,) (or scalars' shape (1,) for a single pose).
     """
-    q = np.atleast_2d(np.asarray(q, dtype=float))
-    # the wrist centres depend on S, L, U alone and those of the reference pose on S alone: each
-    # distinct arm and each distinct S once (the IK branches of a pose share them, 4 and 2 of 8)
+    front, upper = _sides(kin, np.atleast_2d(np.asarray(q, dtype=float)))
+    return ArmSides(front=front, upper=upper)
+
+
+def _sides(kin, q: np.ndarray, want_front: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(n,) front and (n,) upper of :func:`arm_sides`; with ``want_front`` (n,) bool, upper only where
+    front is the one wanted (False elsewhere: the rows a configuration cannot match anyway).
+
+    The wrist centres depend on S, L, U alone and those of the reference pose (L = U = 0) on S
+    alone: each distinct arm and each distinct S is taken once (the eight IK branches of a pose
+    share four arms and two S angles), bit for bit the numbers of each row alone.
+    """
     arm, arm_at = _distinct_rows(q[:, :3])
     shoulder, shoulder_at = _distinct_rows(q[:, :1])
     ref = q[shoulder]
     ref[:, 1:3] = 0.0
-    L, E, W = (v[arm_at] for v in _elbow_and_shoulder(kin, q[arm]))
-    L0, E0, W0 = (v[shoulder_at] for v in _elbow_and_shoulder(kin, ref))
-    forward = W0[:, :2]
-    front = np.einsum("ij,ij->i", W[:, :2], forward) >= 0.0
+    W_arm, W_ref = _wrist_centre(kin, q[arm]), _wrist_centre(kin, ref)
+    W, W0 = W_arm[arm_at], W_ref[shoulder_at]
+    front = np.einsum("ij,ij->i", W[:, :2], W0[:, :2]) >= 0.0
+    rows = np.arange(len(q)) if want_front is None else np.flatnonzero(front == want_front)
+    arms, arm_rows = np.unique(arm_at[rows], return_inverse=True)
+    shoulders, shoulder_rows = np.unique(shoulder_at[rows], return_inverse=True)
+    L, E = (v[arm_rows.reshape(-1)] for v in _circles(kin, q[arm[arms]], W_arm[arms]))
+    L0, E0 = (v[shoulder_rows.reshape(-1)] for v in _circles(kin, ref[shoulders], W_ref[shoulders]))
     # Arm-plane normal fixed by the reference pose (it turns with q1 only).
-    normal = np.cross(E0 - L0, W0 - L0)
-    upper = np.einsum("ij,ij->i", np.cross(E - L, W - L), normal) >= 0.0
-    return ArmSides(front=front, upper=upper)
+    normal = np.cross(E0 - L0, W0[rows] - L0)
+    upper = np.zeros(len(q), dtype=bool)
+    upper[rows] = np.einsum("ij,ij->i", np.cross(E - L, W[rows] - L), normal) >= 0.0
+    return front, upper
 
 
 def _controller_degrees(profile, q: np.ndarray) -> np.ndarray:
@@ -251,6 +266,12 @@ def fanuc_unflagged_axes(profile) -> tuple[tuple[int, ...], tuple[str, ...]]:
     return axes, tuple(f"J{j + 1}" for j in axes)
 
 
+def _rconf_flip(deg: np.ndarray) -> np.ndarray:
+    """(n,) R (J4) within (-90°, 90°] of controller angles ``deg`` (n, 6): RCONF ``l`` is its negation."""
+    r_wrapped = _wrap180(deg[:, 3])
+    return (r_wrapped > -90.0) & (r_wrapped <= 90.0)
+
+
 def rconf_from_joints(profile, q) -> np.ndarray:
     """Yaskawa ``///RCONF`` fields of joint positions.
 
@@ -270,10 +291,8 @@ def rconf_from_joints(profile, q) -> np.ndarray:
     q = np.atleast_2d(np.asarray(q, dtype=float))
     deg = _controller_degrees(profile, q)
     sides = arm_sides(profile.kinematics, q)
-    r_wrapped = _wrap180(deg[:, 3])
-    flip = (r_wrapped > -90.0) & (r_wrapped <= 90.0)
     out = np.zeros((len(q), 6), dtype=int)
-    out[:, 0] = ~flip
+    out[:, 0] = ~_rconf_flip(deg)
     out[:, 1] = ~sides.upper
     out[:, 2] = ~sides.front
     out[:, 3] = np.abs(deg[:, 3]) >= 180.0
@@ -447,11 +466,20 @@ def _branches_deg(profile, q_branches: np.ndarray) -> np.ndarray:
     return _controller_degrees(profile, q_branches.reshape(-1, 6)).reshape(n, -1, 6)
 
 
-def _pick(q_branches: np.ndarray, ok: np.ndarray, wanted: np.ndarray, have: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    match = ok & np.all(have == wanted[:, None, :], axis=-1)
-    found = match.any(axis=1)
-    index = np.argmax(match, axis=1)
-    return q_branches[np.arange(len(q_branches)), index], found
+def _pick(kin, q_branches: np.ndarray, candidate: np.ndarray, front: np.ndarray, upper: np.ndarray
+          ) -> tuple[np.ndarray, np.ndarray]:
+    """The first of the IK branches ``q_branches`` (n, k, 6) of each pose that is a ``candidate``
+    (n, k) (it exists, its wrist flag is the one wanted) with the arm sides wanted (``front``,
+    ``upper`` (n,) bool), and whether there is one. The sides are found for the candidates only,
+    and the elbow's only where the front is the one wanted (:func:`_sides`)."""
+    n, k, _ = q_branches.shape
+    rows = np.flatnonzero(candidate.reshape(-1))
+    want_front, want_upper = np.repeat(front, k)[rows], np.repeat(upper, k)[rows]
+    have_front, have_upper = _sides(kin, q_branches.reshape(-1, 6)[rows], want_front)
+    match = np.zeros(n * k, dtype=bool)
+    match[rows] = (have_front == want_front) & (have_upper == want_upper)
+    match = match.reshape(n, k)
+    return q_branches[np.arange(n), np.argmax(match, axis=1)], match.any(axis=1)
 
 
 def joints_matching_rconf(profile, q_branches, ok, rconf) -> tuple[np.ndarray, np.ndarray]:
@@ -483,8 +511,11 @@ def joints_matching_rconf(profile, q_branches, ok, rconf) -> tuple[np.ndarray, n
     deg = _wrap180(_branches_deg(profile, q_branches))
     flat = np.radians(deg).reshape(-1, 6)
     q_flat = np.asarray(joints_from_controller(profile, flat)).reshape(n, k, 6)
-    have = rconf_from_joints(profile, q_flat.reshape(-1, 6)).reshape(n, k, 6)[..., :3]
-    q, found = _pick(q_flat, np.asarray(ok, dtype=bool), rconf[:, :3], have)
+    l, m, f = rconf[:, 0], rconf[:, 1], rconf[:, 2]        # flip, not upper, not front (rconf_from_joints)
+    wrist = (~_rconf_flip(_controller_degrees(profile, q_flat.reshape(-1, 6)))).astype(int).reshape(n, k)
+    candidate = (np.asarray(ok, dtype=bool) & (wrist == l[:, None])
+                 & (np.isin(m, (0, 1)) & np.isin(f, (0, 1)))[:, None])
+    q, found = _pick(profile.kinematics, q_flat, candidate, f == 0, m == 0)
     deg = _controller_degrees(profile, q)
     for axis, flag in ((3, 3), (5, 4), (0, 5)):
         shift = rconf[:, flag] == 1
@@ -510,8 +541,11 @@ def joints_matching_fanuc_config(profile, q_branches, ok, config) -> tuple[np.nd
     deg[..., others] = _wrap180(deg[..., others])   # no turn number
     deg[..., turns] -= 360.0 * turn_numbers(deg[..., turns])
     q_flat = np.asarray(joints_from_controller(profile, np.radians(deg).reshape(-1, 6))).reshape(n, k, 6)
-    have = fanuc_config_from_joints(profile, q_flat.reshape(-1, 6)).reshape(n, k, 6)[..., :3]
-    q, found = _pick(q_flat, np.asarray(ok, dtype=bool), config[:, :3], have)
+    flip, up, front = config[:, 0], config[:, 1], config[:, 2]              # fanuc_config_from_joints
+    wrist = (_controller_degrees(profile, q_flat.reshape(-1, 6))[:, 4] > 0.0).astype(int).reshape(n, k)
+    candidate = (np.asarray(ok, dtype=bool) & (wrist == flip[:, None])
+                 & (np.isin(up, (0, 1)) & np.isin(front, (0, 1)))[:, None])
+    q, found = _pick(profile.kinematics, q_flat, candidate, front == 1, up == 1)
     deg = _controller_degrees(profile, q)
     deg[:, turns] += 360.0 * config[:, 3:]
     return np.asarray(joints_from_controller(profile, np.radians(deg))), found
