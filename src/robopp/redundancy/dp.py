@@ -13,6 +13,7 @@ import numpy as np
 from robopp.errors import StepBoundError
 from robopp.redundancy.messages import _no_gamma_error
 from robopp.redundancy.problem import _CHUNK, _evaluate, _joint_move, _Problem, _rapid_excess, tcp_rotation
+from robopp.robot.cell import tcp_positions
 from robopp.robot.kinematics import wrap_angle
 from robopp.toolpath import Toolpath
 
@@ -222,8 +223,11 @@ def _ban_swinging_rapids(prob, reached, q, active, good, tw_steps, shifts) -> No
     for part in range(0, len(t), _RAPID_BATCH):                      # candidates of every rapid at once
         c = slice(part, part + _RAPID_BATCH)
         gp = (gi[c] - shifts[si[c]] - tw_steps[t[c]]) % G
-        q_from, dq = _joint_move(prob, q[t[c], gp, active[bi[c]]], q[t[c] + 1, gi[c], active[bi[c]]])
-        bad = _rapid_excess(prob, reached[t[c]], q_from, dq, _MIDPOINT)[0] > _SWING
+        q_start = q[t[c], gp, active[bi[c]]]
+        _, first, each = np.unique((t[c] * G + gp) * len(active) + bi[c], return_index=True, return_inverse=True)
+        start = tcp_positions(prob.kin, q_start[first], prob.T_ft)[each.reshape(-1)]    # once per start pose
+        q_from, dq = _joint_move(prob, q_start, q[t[c] + 1, gi[c], active[bi[c]]])
+        bad = _rapid_excess(prob, reached[t[c]], q_from, dq, _MIDPOINT, start)[0] > _SWING
         good[t[c][bad], bi[c][bad], gi[c][bad], si[c][bad]] = False
 
 
