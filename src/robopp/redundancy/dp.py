@@ -380,8 +380,7 @@ def _objective_cells(ok, H, cost, weight, objective):
     cost, per point the sample stands for; -inf where infeasible. Returns (obj, flat, top): flat,
     whether H's relative spread over γ is below :data:`_FLAT_H` everywhere; top (m, B) the
     largest feasible H per sample and branch (None for the other objectives)."""
-    flat, top = False, None
-    obj = np.where(ok, 0.0, -np.inf)
+    flat, top, obj = False, None, None
     if objective in _STIFFNESS:
         top = np.max(np.where(ok, H, -np.inf), axis=2)
         bottom = np.min(np.where(ok, H, np.inf), axis=2)
@@ -390,7 +389,11 @@ def _objective_cells(ok, H, cost, weight, objective):
         flat = bool(np.max(spread) < _FLAT_H)
         if not flat:
             obj = np.where(ok, H / np.max(top), -np.inf)
-    return (obj - cost) * weight[:, None, None], flat, top
+    if obj is None:
+        obj = np.where(ok, 0.0, -np.inf)
+    obj -= cost
+    obj *= weight[:, None, None]
+    return obj, flat, top
 
 
 def _start_cost(st: _Steps, objective, flat, start_gamma, gamma0, lam, mu) -> np.ndarray:
