@@ -24,7 +24,8 @@ from robopp.emit._common import Emitter, ReadProgram, recommented, render_unambi
 from robopp.errors import ParseError, RobotppError
 from robopp.registry import entry_points
 
-__all__ = ["Emitter", "ReadProgram", "write_program", "render_unambiguous", "recommented", "get_emitter", "emitters", "EMITTERS",
+__all__ = ["Emitter", "ReadProgram", "write_program", "render_unambiguous", "recommented", "get_emitter",
+           "emitters", "EMITTERS",
            "controllers", "emitter_for", "render_jbi", "read_jbi", "render_ls", "read_ls", "render_krl", "read_krl", "joints_from_read", "poses_from_read", "CellFrames",
            "cell_frames"]
 

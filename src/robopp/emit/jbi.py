@@ -72,8 +72,8 @@ from robopp.emit.config import (RCONF_READ_FIELDS, check_turn_boundaries, check_
 from robopp.errors import EmitError, ParseError
 from robopp.toolpath import MotionKind
 
-__all__ = ["render_jbi", "recomment_jbi", "read_jbi", "written_speed", "written_duration", "feed_units", "linear_speed_unit",
-           "LINEAR_SPEED_UNITS", "lint_jbi", "EMITTER"]
+__all__ = ["render_jbi", "recomment_jbi", "read_jbi", "written_speed", "written_duration", "feed_units",
+           "linear_speed_unit", "LINEAR_SPEED_UNITS", "lint_jbi", "EMITTER"]
 
 CONTROLLER = "yaskawa"
 #: INFORM limits that do not depend on the robot.

@@ -77,8 +77,8 @@ from robopp.emit.config import check_turn_boundaries
 from robopp.errors import EmitError, ParseError, ProfileError
 from robopp.toolpath import MotionKind
 
-__all__ = ["render_krl", "recomment_krl", "read_krl", "written_speed", "written_duration", "lint_krl", "status_turn_from_joints",
-           "joints_matching_status_turn", "feed_units", "RAPID_UNIT", "EMITTER"]
+__all__ = ["render_krl", "recomment_krl", "read_krl", "written_speed", "written_duration", "lint_krl",
+           "status_turn_from_joints", "joints_matching_status_turn", "feed_units", "RAPID_UNIT", "EMITTER"]
 
 CONTROLLER = "kuka"
 COMMENT_MAX = 80          # characters of a ; comment robopp writes

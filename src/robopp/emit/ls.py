@@ -79,8 +79,8 @@ from robopp.emit.config import (check_turn_boundaries, check_unflagged_axes, fan
 from robopp.errors import EmitError, ParseError
 from robopp.toolpath import MotionKind
 
-__all__ = ["render_ls", "recomment_ls", "read_ls", "written_speed", "written_duration", "feed_units", "lint_ls", "FEED_UNITS",
-           "RAPID_UNIT", "EMITTER"]
+__all__ = ["render_ls", "recomment_ls", "read_ls", "written_speed", "written_duration", "feed_units", "lint_ls",
+           "FEED_UNITS", "RAPID_UNIT", "EMITTER"]
 
 CONTROLLER = "fanuc"
 COMMENT_MAX = 32          # characters of a ! remark line
