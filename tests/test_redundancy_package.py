@@ -134,3 +134,27 @@ def test_planner_feed_stiffness_is_the_compliance_kernel():
     r /= np.linalg.norm(r, axis=1, keepdims=True)
     C = cartesian_compliance(jacobian_tcp(profile.kinematics, q, profile.T_flange_tcp), profile.stiffness)
     np.testing.assert_allclose(_stiffness_index(prob, q, r), feed_stiffness_index(C, r), rtol=1e-12)
+
+
+def test_rapid_test_with_its_start_given_is_the_test_computing_it():
+    """The DP's first rapid test passes the TCP at the start of the joint moves (computed once per start
+    pose): the corridor's excess, sweep and dip are those of the test that computes it for each move."""
+    from robopp.redundancy.dp import _MIDPOINT
+    from robopp.redundancy.problem import _joint_move, _make_problem, _rapid_excess
+    from robopp.robot.cell import tcp_positions
+
+    profile = load_profile("mh80")
+    tp = _line()
+    prob, _ = _make_problem(profile, tp, robopp.redundancy.feed_directions(tp), DEFAULT_LIMITS)
+    rng = np.random.default_rng(5)
+    starts = rng.uniform(-1.5, 1.5, (7, 6))
+    q0 = starts[rng.integers(0, 7, 60)]                      # several moves from each start pose
+    q0[:3] = 0.0
+    q1 = q0 + rng.normal(0, 0.4, q0.shape)
+    i = rng.integers(1, tp.n_points, 60)
+    q_from, dq = _joint_move(prob, q0, q1)
+    want = _rapid_excess(prob, i, q_from, dq, _MIDPOINT)
+    got = _rapid_excess(prob, i, q_from, dq, _MIDPOINT, start=tcp_positions(profile.kinematics, q0, prob.T_ft))
+    for g, w in zip(got, want):
+        np.testing.assert_array_equal(g, w)
+    assert (want[0] > 0).any() and (want[0] <= 0).any()      # moves both inside and outside their corridor
