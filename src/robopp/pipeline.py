@@ -475,7 +475,7 @@ def _fixed_comparison(profile, cl: Toolpath, options: ConvertOptions, summary: d
     """Min/mean feed-direction stiffness [N/mm] over the feed points with γ fixed at ``options.gamma``
     on the CL points ``cl`` (the same limits), to set beside the chosen objective's; ``refused``
     says why when the fixed γ cannot run the path."""
-    from robopp.redundancy import select_poses
+    from robopp.redundancy import fixed_gamma_stiffness
 
     out = {"gamma_deg": math.degrees(options.gamma)}
     if options.objective == "fixed":
@@ -484,12 +484,12 @@ def _fixed_comparison(profile, cl: Toolpath, options: ConvertOptions, summary: d
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            fixed = select_poses(profile, cl, objective="fixed", gamma=options.gamma, stiff_dir=options.stiff_dir,
-                                 limits=options.limits, gamma_map=False)
+            H = fixed_gamma_stiffness(profile, cl, gamma=options.gamma, stiff_dir=options.stiff_dir,
+                                      limits=options.limits)
     except RobotppError as error:
         return {**out, "feed_stiffness_min_N_per_mm": None, "feed_stiffness_mean_N_per_mm": None,
                 "refused": str(error)}
-    H = fixed.H[np.asarray(cl.kind) == MotionKind.FEED] if np.any(cl.kind == MotionKind.FEED) else fixed.H
+    H = H[np.asarray(cl.kind) == MotionKind.FEED] if np.any(cl.kind == MotionKind.FEED) else H
     return {**out, "feed_stiffness_min_N_per_mm": float(H.min() / 1e3),
             "feed_stiffness_mean_N_per_mm": float(H.mean() / 1e3)}
 
