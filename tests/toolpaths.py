@@ -34,3 +34,17 @@ def cam_folder(root, files: dict[str, str]):
         (root / name).parent.mkdir(parents=True, exist_ok=True)
         (root / name).write_text(text)
     return root
+
+
+def random_joint_motion(profile, n: int, seed: int, rapid_share: float):
+    """n joint configurations [rad] inside 80 % of ``profile``'s limits and the kind of each point:
+    joint moves (rapids) at random with probability ``rapid_share``, the first point a rapid."""
+    import numpy as np
+
+    from robopp.toolpath import MotionKind
+
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(0.8 * profile.q_min, 0.8 * profile.q_max, (n, 6))
+    kind = np.where(rng.random(n) < rapid_share, MotionKind.RAPID, MotionKind.FEED).astype(np.int8)
+    kind[0] = MotionKind.RAPID
+    return q, kind

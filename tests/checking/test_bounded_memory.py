@@ -20,15 +20,9 @@ from robopp.timing import replay_speeds
 from robopp.timing._replay import tcp_chords_and_angles, tcp_moves
 from robopp.toolpath import MotionKind
 
+from toolpaths import random_joint_motion
+
 pytestmark = pytest.mark.filterwarnings("ignore::robopp.errors.UnverifiedValueWarning")
-
-
-def _joints(profile, n: int, seed: int):
-    rng = np.random.default_rng(seed)
-    q = rng.uniform(0.8 * profile.q_min, 0.8 * profile.q_max, (n, 6))
-    kind = np.where(rng.random(n) < 0.3, MotionKind.RAPID, MotionKind.FEED).astype(np.int8)
-    kind[0] = MotionKind.RAPID
-    return q, kind
 
 
 def _bits(*arrays) -> list[bytes]:
@@ -40,7 +34,7 @@ def test_tcp_moves_in_blocks_are_those_of_all_the_poses_at_once(monkeypatch, cha
     profile = load_profile("mh80")
     if chain:
         profile = replace(profile, kinematics=ChainKinematics(profile.chain))
-    q, _ = _joints(profile, 53, seed=1)
+    q, _ = random_joint_motion(profile, 53, 1, 0.3)
     whole = tcp_chords_and_angles(tcp_poses(profile.kinematics, q, profile.T_flange_tcp))
     for block in (1, 2, 7, 52, 53, 4096):
         monkeypatch.setattr(replay_module, "POSE_BLOCK", block)
@@ -51,7 +45,7 @@ def test_tcp_moves_in_blocks_are_those_of_all_the_poses_at_once(monkeypatch, cha
 
 def test_the_angles_asked_for_alone_are_those_of_all_moves():
     profile = load_profile("mh80")
-    q, _ = _joints(profile, 40, seed=2)
+    q, _ = random_joint_motion(profile, 40, 2, 0.3)
     T = tcp_poses(profile.kinematics, q, profile.T_flange_tcp)
     turns = np.random.default_rng(3).random(40) < 0.3
     chord, angle = tcp_chords_and_angles(T)
@@ -63,7 +57,7 @@ def test_the_angles_asked_for_alone_are_those_of_all_moves():
 
 def test_replay_in_blocks_is_the_replay_of_whole_arrays(monkeypatch):
     profile = load_profile("mh80")
-    q, kind = _joints(profile, 61, seed=4)
+    q, kind = random_joint_motion(profile, 61, 4, 0.3)
     rng = np.random.default_rng(5)
     speed = np.where(kind == MotionKind.FEED, rng.uniform(0.01, 0.5, 61), rng.uniform(0.1, 1.0, 61))
     angular = np.where(rng.random(61) < 0.2, 0.3, np.nan)
@@ -80,7 +74,7 @@ def test_replay_in_blocks_is_the_replay_of_whole_arrays(monkeypatch):
 
 def test_the_joint_steps_in_blocks_are_those_of_whole_arrays(monkeypatch):
     profile = load_profile("lrmate200ic")            # J3 from the horizontal: a conversion per row
-    q, kind = _joints(profile, 70, seed=6)
+    q, kind = random_joint_motion(profile, 70, 6, 0.3)
     T = tcp_poses(profile.kinematics, q, profile.T_flange_tcp)
     tight = replace(DEFAULT_LIMITS, max_joint_step=np.radians(0.5), step_length=100.0)   # many over it
     where = str

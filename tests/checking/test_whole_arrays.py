@@ -23,21 +23,14 @@ from robopp.robot.chain import ChainKinematics
 from robopp.robot.profile import load_profile
 from robopp.toolpath import MotionKind, Toolpath
 
+from toolpaths import random_joint_motion
+
 FIELDS = ("sweep", "dip", "length", "excess", "step", "step_joint")
 
 
 def _profile(name: str, chain: bool):
     profile = load_profile(name)
     return replace(profile, kinematics=ChainKinematics(profile.chain)) if chain else profile
-
-
-def _chain(profile, n: int, seed: int):
-    """n joint configurations within the limits, and kinds with joint moves at random (the first a rapid)."""
-    rng = np.random.default_rng(seed)
-    q = rng.uniform(0.8 * profile.q_min, 0.8 * profile.q_max, (n, 6))
-    kind = np.where(rng.random(n) < 0.4, MotionKind.RAPID, MotionKind.FEED).astype(np.int8)
-    kind[0] = MotionKind.RAPID
-    return q, kind
 
 
 def _bits(sweeps, rows=slice(None)) -> list[bytes]:
@@ -48,7 +41,7 @@ def _bits(sweeps, rows=slice(None)) -> list[bytes]:
                                          ("mh80", True)])
 def test_chunked_sweeps_are_the_sweeps_of_each_move_alone_bit_for_bit(monkeypatch, name, chain):
     profile = _profile(name, chain)
-    q, kind = _chain(profile, 61, seed=3)
+    q, kind = random_joint_motion(profile, 61, 3, 0.4)
     moves = np.flatnonzero(kind[1:] != MotionKind.FEED) + 1
     assert len(moves) > 10
     whole = joint_sweeps(profile, q, kind)
@@ -64,7 +57,7 @@ def test_chunked_sweeps_are_the_sweeps_of_each_move_alone_bit_for_bit(monkeypatc
 
 def test_one_forward_kinematics_call_takes_at_most_the_chunk_of_samples(monkeypatch):
     profile = load_profile("mh80")
-    q, kind = _chain(profile, 200, seed=4)
+    q, kind = random_joint_motion(profile, 200, 4, 0.4)
     sizes = []
     real = cell.tcp_poses
 
@@ -82,7 +75,7 @@ def test_one_forward_kinematics_call_takes_at_most_the_chunk_of_samples(monkeypa
 
 def test_the_rapid_repair_sweeps_only_the_toolpaths_rapids():
     profile = load_profile("mh80")
-    q, kind = _chain(profile, 80, seed=5)
+    q, kind = random_joint_motion(profile, 80, 5, 0.4)
     every_move = _outside(profile, q, DEFAULT_LIMITS)
     rapids_only = _outside(profile, q, DEFAULT_LIMITS, kind)
     rapid = kind[1:] == MotionKind.RAPID
