@@ -169,7 +169,7 @@ def _arm_frames(kin: OPWParameters, th):
     """Points and rotations along the arm for OPW angles th (n, 6).
 
     Returns J2 axis point, J3 axis point, wrist centre (n, 3), R_0c (rotation of the wrist
-    base, n x 3 x 3) and the end rotation R_0e.
+    base, n x 3 x 3), R_04 (after J4) and the end rotation R_0e.
     """
     t1, t2, t3 = th[:, 0], th[:, 1], th[:, 2]
     t23 = t2 + t3
@@ -182,8 +182,9 @@ def _arm_frames(kin: OPWParameters, th):
     s23, c23 = np.sin(t23), np.cos(t23)
     pc = p3 + (kin.c3 * s23 + kin.a2 * c23)[:, None] * u + (kin.c3 * c23 - kin.a2 * s23)[:, None] * z
     R0c = _rz(t1) @ _ry(t23)
-    R0e = R0c @ _rz(th[:, 3]) @ _ry(th[:, 4]) @ _rz(th[:, 5])
-    return p2, p3, pc, R0c, R0e
+    R04 = R0c @ _rz(th[:, 3])
+    R0e = R04 @ _ry(th[:, 4]) @ _rz(th[:, 5])
+    return p2, p3, pc, R0c, R04, R0e
 
 
 def fk(kin: OPWParameters, q) -> np.ndarray:
@@ -203,7 +204,7 @@ def fk(kin: OPWParameters, q) -> np.ndarray:
     if not isinstance(kin, OPWParameters):
         return _on_chain(kin.fk, q)
     q, single = _as_stack(q)
-    _, _, pc, _, R0e = _arm_frames(kin, kin.theta_from_q(q))
+    _, _, pc, _, _, R0e = _arm_frames(kin, kin.theta_from_q(q))
     T = np.zeros((len(q), 4, 4))
     T[:, :3, :3] = R0e
     T[:, :3, 3] = pc + kin.c4 * R0e[:, :, 2]
@@ -339,7 +340,7 @@ def branch_of(kin: OPWParameters, q) -> np.ndarray:
         return _on_chain(kin.branch_of, q)
     q, single = _as_stack(q)
     th = kin.theta_from_q(q)
-    _, _, pc, _, _ = _arm_frames(kin, th)
+    _, _, pc, _, _, _ = _arm_frames(kin, th)
     u = np.stack([np.cos(th[:, 0]), np.sin(th[:, 0])], axis=-1)
     back = np.einsum("ij,ij->i", pc[:, :2], u) < 0.0
     bend = np.sin(th[:, 2] + np.arctan2(kin.a2, kin.c3))
@@ -371,10 +372,9 @@ def jacobian(kin: OPWParameters, q, tcp=None) -> np.ndarray:
         return _on_chain(kin.jacobian, q, tcp)
     q, single = _as_stack(q)
     th = kin.theta_from_q(q)
-    p2, p3, pc, R0c, R0e = _arm_frames(kin, th)
+    p2, p3, pc, R0c, R04, R0e = _arm_frames(kin, th)
     tcp = np.zeros(3) if tcp is None else np.asarray(tcp, dtype=float).reshape(3)
     p_tcp = pc + kin.c4 * R0e[:, :, 2] + R0e @ tcp
-    R04 = R0c @ _rz(th[:, 3])
     axes = np.stack([np.broadcast_to([0.0, 0.0, 1.0], p2.shape), R0c[:, :, 1], R0c[:, :, 1],
                      R0c[:, :, 2], R04[:, :, 1], R0e[:, :, 2]], axis=1) * kin.signs[None, :, None]
     points = np.stack([np.zeros_like(p2), p2, p3, pc, pc, pc], axis=1)
@@ -472,7 +472,7 @@ def shoulder_singularity_distance(kin: OPWParameters, q) -> np.ndarray:
     if not isinstance(kin, OPWParameters):
         return _on_chain(kin.shoulder_singularity_distance, q)
     q, single = _as_stack(q)
-    _, _, pc, _, _ = _arm_frames(kin, kin.theta_from_q(q))
+    _, _, pc, _, _, _ = _arm_frames(kin, kin.theta_from_q(q))
     d = np.hypot(pc[:, 0], pc[:, 1])
     return d[0] if single else d
 
