@@ -47,17 +47,22 @@ def _temporary_prefix(path: Path) -> str:
     return f".{path.name}.{os.getpid()}."
 
 
-def _remove_orphans(path: Path) -> None:
-    """Delete temporaries of ``path`` left by writers that were killed (their process is gone)."""
-    pattern = re.compile(rf"^\.{re.escape(path.name)}\.(\d+)\..*\.tmp$")
-    for candidate in path.parent.glob(f".{path.name}.*.tmp"):
-        match = pattern.match(candidate.name)
-        if match is None:
+#: A temporary of :func:`write_bytes_atomic`: ``.NAME.PID.RANDOM.tmp`` (mkstemp's random part has no dot).
+_TEMPORARY = re.compile(r"^\.(?P<name>.+)\.(?P<pid>\d+)\.[^.]*\.tmp$")
+
+
+def _remove_orphans(folder: Path, names: set[str]) -> None:
+    """Delete the temporaries of the files ``names`` in ``folder`` left by writers that were killed
+    (their process is gone); the folder is listed once for all of them."""
+    with os.scandir(folder) as entries:
+        found = [(entry.path, _TEMPORARY.match(entry.name)) for entry in entries if entry.name.endswith(".tmp")]
+    for candidate, match in found:
+        if match is None or match.group("name") not in names:
             continue
         try:
-            os.kill(int(match.group(1)), 0)
+            os.kill(int(match.group("pid")), 0)
         except ProcessLookupError:
-            candidate.unlink(missing_ok=True)
+            Path(candidate).unlink(missing_ok=True)
         except (PermissionError, OverflowError):
             pass
 
@@ -83,11 +88,15 @@ def write_bytes_atomic(files: dict[Path, bytes], *, durable: bool = True) -> Non
     are removed first.
     """
     temporaries: list[tuple[str, Path]] = []
+    folders: dict[Path, set[str]] = {}
+    for path in files:
+        folders.setdefault(Path(path).parent, set()).add(Path(path).name)
     try:
+        for folder, names in folders.items():
+            folder.mkdir(parents=True, exist_ok=True)
+            _remove_orphans(folder, names)
         for path, data in files.items():
             path = Path(path)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            _remove_orphans(path)
             fd, tmp = tempfile.mkstemp(prefix=_temporary_prefix(path), suffix=".tmp", dir=path.parent)
             temporaries.append((tmp, path))
             os.chmod(tmp, 0o666 & ~_UMASK)
