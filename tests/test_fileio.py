@@ -122,3 +122,16 @@ def test_a_data_file_is_read_as_utf8_without_its_byte_order_mark(tmp_path):
     assert read_data_text(path) == ("s,fn\n0,1\n", str(path))
     with pytest.raises(DataError, match="cannot read the file"):
         read_data_text(tmp_path / "missing.csv")
+
+
+def test_orphans_of_every_file_of_a_write_are_removed_and_others_kept(tmp_path):
+    """One write of several files clears the orphans of each (one listing of the folder) and keeps
+    temporaries of other files, and of a name the target's only begins."""
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+    orphans = [tmp_path / f".{name}.{dead}.k_{i}.tmp" for i, name in enumerate(["MAIN.JBI", "MAIN1.JBI"])]
+    kept = [tmp_path / f".OTHER.JBI.{dead}.q1.tmp", tmp_path / f".MAIN.JBI.X.{dead}.q2.tmp"]
+    for path in orphans + kept:
+        path.write_text("half")
+    write_files_atomic({tmp_path / "MAIN.JBI": "END\n", tmp_path / "MAIN1.JBI": "END\n"})
+    assert not any(p.exists() for p in orphans) and all(p.exists() for p in kept)
