@@ -6,10 +6,17 @@ file and line, or a usage error), with no partial output. Only a bug shows a tra
 
 Each command's module is imported when that command runs (:class:`LazyGroup`), so that
 ``robopp post`` does not pay for the imports of ``simulate`` or ``batch``.
+
+While a command runs, the objects that were alive when it started (the interpreter's, click's,
+numpy's: modules, functions and classes that live until the exit) are out of the cyclic garbage
+collector's sight (:func:`gc.freeze`): each full collection the run's allocations set off walks
+the run's own objects instead of the whole heap again (~50 ms of a ``robopp post`` of the
+sample part, all in collections).
 """
 
 from __future__ import annotations
 
+import gc
 from importlib import import_module
 
 import click
@@ -112,7 +119,17 @@ class LazyGroup(click.Group):
 
 class RobotppGroup(LazyGroup):
     """A click group that turns robopp's errors and click's usage errors into one line,
-    ``robopp: error: ...``, and exit status 2 (``robopp`` alone still prints the command list)."""
+    ``robopp: error: ...``, and exit status 2 (``robopp`` alone still prints the command list).
+    The heap alive at the start stays out of the garbage collector's passes until the command
+    ends (:func:`gc.freeze`, then :func:`gc.unfreeze`: a caller in the same process, such as a
+    test runner, gets its collector back as it was)."""
+
+    def main(self, *args, **kwargs):
+        gc.freeze()
+        try:
+            return super().main(*args, **kwargs)
+        finally:
+            gc.unfreeze()
 
     def make_context(self, info_name, args, parent=None, **extra):
         if parent is None:

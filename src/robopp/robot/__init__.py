@@ -11,18 +11,21 @@
 - :mod:`robopp.robot.pinocchio_model`: an independent pinocchio model for checks
 """
 
-from robopp.robot.chain import ChainKinematics
-from robopp.robot.conventions import (controller_from_joints, joints_from_controller, joints_from_pulses,
-                                      pulses_from_joints)
-from robopp.robot.kinematics import (OPWParameters, branch_of, fk, ik, jacobian, near_elbow_singularity,
-                                     near_wrist_singularity, within_limits, wrap_to_reference)
-from robopp.robot.profile import (Profile, list_profiles, load_profile, profile_to_dict, profile_to_toml,
-                                  with_cell, with_stiffness)
+from robopp._lazy import lazy_names
 
-__all__ = [
-    "Profile", "load_profile", "list_profiles", "profile_to_dict", "profile_to_toml", "with_stiffness",
-    "with_cell", "OPWParameters", "ChainKinematics", "fk", "ik", "jacobian", "branch_of", "within_limits",
-    "wrap_to_reference",
-    "near_wrist_singularity", "near_elbow_singularity", "controller_from_joints", "joints_from_controller",
-    "pulses_from_joints", "joints_from_pulses",
-]
+#: Where each name of ``robopp.robot`` lives; its module is imported on first use (PEP 562), so
+#: that loading a profile (:mod:`robopp.robot.profile`) does not import the chain IK and its
+#: OPW fit for an OPW robot.
+_HOMES = {
+    **dict.fromkeys(("Profile", "load_profile", "list_profiles", "profile_to_dict", "profile_to_toml", "with_stiffness",
+                     "with_cell"), "profile"),
+    **dict.fromkeys(("OPWParameters", "fk", "ik", "jacobian", "branch_of", "within_limits", "wrap_to_reference",
+                     "near_wrist_singularity", "near_elbow_singularity"), "kinematics"),
+    "ChainKinematics": "chain",
+    **dict.fromkeys(("controller_from_joints", "joints_from_controller", "pulses_from_joints", "joints_from_pulses"),
+                    "conventions"),
+}
+
+__all__ = [*_HOMES]
+
+__getattr__, __dir__ = lazy_names(__name__, _HOMES)

@@ -68,7 +68,7 @@ import os
 import re
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
 
@@ -78,10 +78,12 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 from robopp.errors import ProfileError
-from robopp.robot.chain import ChainKinematics
 from robopp.robot.kinematics import OPWParameters
 from robopp.robot.transforms import (matrix_from_axis_angle, matrix_from_euler_xyz, pose_from_xyzwpr, transform,
                                      xyzwpr_from_pose)
+
+if TYPE_CHECKING:   # imported where a chain profile is read or written: an OPW robot needs neither it nor its fit
+    from robopp.robot.chain import ChainKinematics
 
 __all__ = [
     "UrdfChain",
@@ -394,6 +396,8 @@ def _kinematics(kin_t: _Reader, chain: UrdfChain, source: str) -> OPWParameters 
     if kind == "chain":
         if "opw" in kin_t.data:
             raise kin_t.error("opw", 'not read with kind = "chain" (remove it, or set kind = "opw")')
+        from robopp.robot.chain import ChainKinematics
+
         return ChainKinematics(chain)
     opw_t = kin_t.table("opw")
     signs = opw_t.array("sign_corrections", (6,))
@@ -550,6 +554,8 @@ def _tidy_nested(v):
 def kinematics_to_dict(chain: UrdfChain, kin: OPWParameters | ChainKinematics) -> dict:
     """The ``[kinematics]`` table (mm, degrees) of a chain and its model: with ``[kinematics.opw]``
     for OPW parameters, ``kind = "chain"`` for chain kinematics."""
+    from robopp.robot.chain import ChainKinematics
+
     d: dict[str, Any] = {"kind": "chain"} if isinstance(kin, ChainKinematics) else {}
     d.update({
         "base_mm": _mm(chain.T_base_link_base[:3, 3]),
