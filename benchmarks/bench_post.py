@@ -10,7 +10,9 @@ issue 17: ≤ 1.2, robopp's own imports and work ≤ 0.25 s); and a stage table,
 the first run (robopp's imports on the way, as the CAM hook pays them) and the second (the work
 alone). The stages are those the conversion reports to its ``progress`` callback
 (:data:`robopp.pipeline.STAGES`), with the check of the rendered program
-(:func:`robopp.verify.check_rendered`) apart from rendering it.
+(:func:`robopp.verify.check_rendered`) apart from rendering it. When robopp's modules have no
+``.pyc`` (``PYTHONDONTWRITEBYTECODE=1``, as on the development machine), a last line gives the
+part of the first run that compiling their sources takes, which an installed wheel does not pay.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ TARGET_RATIO, TARGET_OWN_S = 1.2, 0.25
 
 #: Runs in a fresh process: argv = [output JSON, post arguments...]. Each mark starts a stage.
 _STAGE_SCRIPT = """
-import json, sys, time
+import json, os, sys, time
 marks = []
 def mark(name):
     marks.append((name, time.process_time()))
@@ -61,8 +63,16 @@ for run in range(2):
     main(sys.argv[2:], standalone_mode=False)
     mark("end")
     runs.append(list(marks))
+# robopp's modules the runs imported without a .pyc (PYTHONDONTWRITEBYTECODE, or a source tree
+# never compiled): their compile time is in the figures above
+specs = [getattr(m, "__spec__", None) for n, m in sys.modules.items() if n.split(".")[0] == "robopp"]
+sources = [spec.origin for spec in specs if spec is not None and spec.cached and not os.path.exists(spec.cached)]
+start = time.process_time()
+for path in sources:
+    with open(path, encoding="utf-8") as text:
+        compile(text.read(), path, "exec")
 with open(sys.argv[1], "w") as out:
-    json.dump(runs, out)
+    json.dump({"runs": runs, "uncompiled": [len(sources), time.process_time() - start]}, out)
 """
 
 
@@ -88,19 +98,23 @@ def stage_seconds(marks: list[tuple[str, float]]) -> dict[str, float]:
     return {name: end - start for (name, start), (_, end) in zip(marks, marks[1:])}
 
 
-def stage_table(post: list[str], repeat: int) -> tuple[dict[str, float], dict[str, float]]:
+def stage_table(post: list[str], repeat: int) -> tuple[dict[str, float], dict[str, float], tuple[int, float]]:
     """The best CPU time of each stage [s] over ``repeat`` fresh processes, in the first run of the
-    command in the process and in the second: (first, again)."""
-    first, again = {}, {}
+    command in the process and in the second, and how many of robopp's modules had no ``.pyc``
+    and the best time [s] compiling them takes: (first, again, (modules, seconds))."""
+    first, again, uncompiled = {}, {}, (0, float("inf"))
     with tempfile.TemporaryDirectory() as tmp:
         marks = Path(tmp) / "marks.json"
         for _ in range(repeat):
             subprocess.run([sys.executable, "-c", _STAGE_SCRIPT, str(marks), *post, "-o", str(Path(tmp) / "PART.JBI"),
                             "--force"], check=True, stderr=subprocess.DEVNULL)
-            for table, run in zip((first, again), json.loads(marks.read_text())):
+            recorded = json.loads(marks.read_text())
+            for table, run in zip((first, again), recorded["runs"]):
                 for name, seconds in stage_seconds(run).items():
                     table[name] = min(seconds, table.get(name, seconds))
-    return first, again
+            modules, seconds = recorded["uncompiled"]
+            uncompiled = (modules, min(seconds, uncompiled[1]))
+    return first, again, uncompiled
 
 
 def main() -> None:
@@ -120,12 +134,15 @@ def main() -> None:
     print(f"  {'robopp ' + ' '.join(post) + ' < ' + args.input.name:<44} {hook:6.2f}s {hook_cpu:6.2f}s")
     print(f"  {'ratio (goal <= ' + str(TARGET_RATIO) + ')':<44} {hook / start:7.2f} {hook_cpu / start_cpu:7.2f}")
     print(f"  {'robopp adds (goal <= ' + str(TARGET_OWN_S) + ' s)':<44} {hook - start:6.2f}s {hook_cpu - start_cpu:6.2f}s")
-    first, again = stage_table([*post, str(args.input)], args.repeat)
+    first, again, (modules, compiling) = stage_table([*post, str(args.input)], args.repeat)
     print(f"\n  {'stage: CPU [s] (one process, best of ' + str(args.repeat) + ')':<52} {'first run':>10} {'again':>8}")
     for name, seconds in first.items():
         print(f"  {name:<52} {seconds:>9.3f}s {'' if name not in again else f'{again[name]:7.3f}s':>8}")
     own = sum(seconds for name, seconds in first.items() if name != DEPENDENCIES)
     print(f"  {'robopp in all':<52} {own:>9.3f}s {sum(again.values()):>7.3f}s")
+    if modules:
+        print(f"  {f'of which compiling {modules} robopp modules without .pyc':<52} {compiling:>9.3f}s"
+              f"   (PYTHONDONTWRITEBYTECODE={os.environ.get('PYTHONDONTWRITEBYTECODE', '')!r}; an installed wheel has them)")
 
 
 if __name__ == "__main__":

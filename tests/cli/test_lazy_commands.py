@@ -22,7 +22,8 @@ CLS = short_cls("OPT")
 
 #: Imported by ``robopp post`` only through a command or a stage it does not run.
 NOT_FOR_POST = ("scipy.stats", "dask", "distributed", "pinocchio", "robopp.loop._engine", "robopp.hemming",
-                "robopp.stiffness.identification", "robopp.placement")
+                "robopp.stiffness.identification", "robopp.placement",
+                "robopp.robot.chain", "robopp.robot.opw_fit")    # an OPW robot's profile needs neither
 
 
 def _in_fresh_python(script: str, *args: str) -> dict:

@@ -10,12 +10,16 @@ Each command's module is imported when that command runs (:class:`LazyGroup`), s
 While a command runs, the objects that were alive when it started (the interpreter's, click's,
 numpy's: modules, functions and classes that live until the exit) are out of the cyclic garbage
 collector's sight (:func:`gc.freeze`): each full collection the run's allocations set off walks
-the run's own objects instead of the whole heap again (~50 ms of a ``robopp post`` of the
-sample part, all in collections).
+the run's own objects instead of the whole heap again. At the exit of a process that ran a
+command, everything is frozen (an :mod:`atexit` hook) before the interpreter's last full
+collection, which would otherwise walk the whole heap (numpy, scipy, toppra, matplotlib) only
+to free memory the process gives back anyway. Of a ``robopp post`` of the sample part these
+take ~0.15 s CPU of collections out; its results do not depend on them.
 """
 
 from __future__ import annotations
 
+import atexit
 import gc
 from importlib import import_module
 
@@ -122,9 +126,12 @@ class RobotppGroup(LazyGroup):
     ``robopp: error: ...``, and exit status 2 (``robopp`` alone still prints the command list).
     The heap alive at the start stays out of the garbage collector's passes until the command
     ends (:func:`gc.freeze`, then :func:`gc.unfreeze`: a caller in the same process, such as a
-    test runner, gets its collector back as it was)."""
+    test runner, gets its collector back as it was), and the exit skips the last full
+    collection (:func:`gc.freeze` at exit, registered once)."""
 
     def main(self, *args, **kwargs):
+        atexit.unregister(gc.freeze)
+        atexit.register(gc.freeze)
         gc.freeze()
         try:
             return super().main(*args, **kwargs)
