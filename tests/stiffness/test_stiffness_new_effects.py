@@ -82,7 +82,7 @@ def test_link_frames_are_the_arm_s_own_read_from_its_jacobian():
         kin = profile.kinematics
         q = np.random.default_rng(0).uniform(-1.2, 1.2, (7, 6))
         ends, R, length = link_frames(ArmModel.from_profile(profile, np.array(tcp)).jacobian(q))
-        p2, p3, pc, R0c, _ = _arm_frames(kin, kin.theta_from_q(q))
+        p2, p3, pc, R0c, _, _ = _arm_frames(kin, kin.theta_from_q(q))
         T = fk(kin, q)
         p_tcp = T[:, :3, 3] + T[:, :3, :3] @ np.array(tcp)
         np.testing.assert_allclose(ends[:, 0], p_tcp - p3, atol=1e-12)
