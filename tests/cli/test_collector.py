@@ -42,6 +42,17 @@ def test_a_refused_command_gives_the_collector_back_too():
     assert seen and gc.get_freeze_count() == before
 
 
+def test_a_caller_that_froze_its_heap_keeps_it_frozen_and_the_command_freezes_nothing_more():
+    seen: list[int] = []
+    gc.freeze()
+    try:
+        frozen = gc.get_freeze_count()
+        _group_probing(seen).main(["probe"], standalone_mode=False)
+        assert seen == [frozen] and gc.get_freeze_count() == frozen
+    finally:
+        gc.unfreeze()
+
+
 def test_the_exit_freezes_the_heap_once_however_many_commands_ran():
     script = """
 import gc

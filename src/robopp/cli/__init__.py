@@ -126,17 +126,21 @@ class RobotppGroup(LazyGroup):
     ``robopp: error: ...``, and exit status 2 (``robopp`` alone still prints the command list).
     The heap alive at the start stays out of the garbage collector's passes until the command
     ends (:func:`gc.freeze`, then :func:`gc.unfreeze`: a caller in the same process, such as a
-    test runner, gets its collector back as it was), and the exit skips the last full
-    collection (:func:`gc.freeze` at exit, registered once)."""
+    test runner, gets its collector back as it was; one that froze objects itself keeps them
+    frozen and the command freezes nothing), and the exit skips the last full collection
+    (:func:`gc.freeze` at exit, registered once)."""
 
     def main(self, *args, **kwargs):
         atexit.unregister(gc.freeze)
         atexit.register(gc.freeze)
-        gc.freeze()
+        freezing = gc.get_freeze_count() == 0
+        if freezing:
+            gc.freeze()
         try:
             return super().main(*args, **kwargs)
         finally:
-            gc.unfreeze()
+            if freezing:
+                gc.unfreeze()
 
     def make_context(self, info_name, args, parent=None, **extra):
         if parent is None:
