@@ -231,7 +231,6 @@ def _ban_swinging_rapids(prob, reached, q, active, good, tw_steps, shifts) -> No
         good[t[c][bad], bi[c][bad], gi[c][bad], si[c][bad]] = False
 
 
-
 def _chunk_transitions(prob, q, ok, limit, tw_steps, shifts, allowed) -> np.ndarray:
     """:func:`_step_transitions` of consecutive samples with poses q (T + 1, G, b, 6) [rad] and
     feasibility ok (T + 1, G, b): (T, b, G, S) bool. A branch with feasible cells at both ends of
