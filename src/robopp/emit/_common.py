@@ -282,7 +282,7 @@ class Emitter:
 
     def program_names(self, files: dict[str, str]) -> list[str]:
         """The programs among rendered ``files`` (their companions, ``"NAME.dat"``, left out), main first."""
-        return [name for name in files if "." not in name]
+        return program_names(files)
 
     def companion_files(self, path: Path) -> dict[str, Path]:
         """The companions of program file ``path`` that exist beside it, by suffix (any case)."""
@@ -329,6 +329,12 @@ def render_unambiguous(emitter: Emitter, program, profile, **options) -> dict[st
         warnings.warn(f"wrote joint positions instead of Cartesian ones: {error.limit.split(';')[0]}",
                       RobotppWarning, stacklevel=2)
         return emitter.render(program, profile, **{**options, **emitter.joint_positions})
+
+
+def program_names(files: dict[str, str]) -> list[str]:
+    """The programs among rendered ``files`` (their companions, ``"NAME.dat"``, left out), main first,
+    then the parts it calls in order."""
+    return [name for name in files if "." not in name]
 
 
 def recommented(emitter: Emitter, files: dict[str, str], program, profile, **options) -> dict[str, str]:

@@ -63,10 +63,10 @@ from datetime import datetime
 import numpy as np
 
 from robopp.emit._common import (NO_DATE, NUMBER, Columns, Emitter, ReadProgram, SpeedUnit, WrittenSpeeds,
-                                ascii_text, decimal_values, decimals, defined_rows, fixed, fixed_pattern,
-                                int_setting, page_names, part_mark, position_table, rows_text, run_pattern,
-                                run_table, scan_lines, si_speeds, speed_texts, split_points,
-                                within_pattern, written_speeds)
+                                 ascii_text, decimal_values, decimals, defined_rows, fixed, fixed_pattern,
+                                 int_setting, page_names, part_mark, position_table, program_names, rows_text,
+                                 run_pattern, run_table, scan_lines, si_speeds, speed_texts, split_points,
+                                 within_pattern, written_speeds)
 from robopp.emit.config import (RCONF_READ_FIELDS, check_turn_boundaries, check_unflagged_axes, rconf_fields,
                                 rconf_from_joints, rconf_turn_boundaries, rconf_unflagged_axes)
 from robopp.errors import EmitError, ParseError
@@ -343,9 +343,8 @@ def recomment_jbi(files: dict[str, str], program, profile, *, cartesian: bool = 
     Only the main job of a split program holds the comments: it is rendered again, the parts are
     kept. None for a program in one job (render it again).
     """
-    name_max, max_points = _job_limits(program, profile, max_points)
-    chunks = split_points(program.kind, max_points, program.source_line)
-    main, parts = page_names(program.name, CONTROLLER, len(chunks), max_len=name_max)
+    del max_points      # the parts are those of ``files``
+    main, *parts = program_names(files)
     if not parts:
         return None
     user = int_setting(profile, "user_frame", 0, 63)

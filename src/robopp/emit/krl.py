@@ -69,10 +69,10 @@ from datetime import datetime
 import numpy as np
 
 from robopp.emit._common import (NOT_NUMBER, NUMBER, Columns, Emitter, ReadProgram, SpeedUnit, WrittenSpeeds,
-                                ascii_text, decimal_values, decimals, defined_rows, fixed, fixed_pattern,
-                                int_setting, page_names, part_mark, position_table, quantize, row_texts, rows_text,
-                                run_pattern, run_table, scan_lines, speed_texts, split_points, within_pattern,
-                                written_chords, written_speeds)
+                                 ascii_text, decimal_values, decimals, defined_rows, fixed, fixed_pattern,
+                                 int_setting, page_names, part_mark, position_table, program_names, quantize,
+                                 row_texts, rows_text, run_pattern, run_table, scan_lines, speed_texts,
+                                 split_points, within_pattern, written_chords, written_speeds)
 from robopp.emit.config import check_turn_boundaries
 from robopp.errors import EmitError, ParseError, ProfileError
 from robopp.toolpath import MotionKind
@@ -409,10 +409,8 @@ def recomment_krl(files: dict[str, str], program, profile, *, joints: bool = Fal
     Only the main ``.src`` of a split program (it has no ``.dat``) holds the comments: it is
     rendered again, the parts are kept. None for a program in one module (render it again).
     """
-    del joints, created     # a main program of calls holds no positions; KRL modules have no date
-    name_max, max_points = _program_limits(profile, max_points)
-    chunks = split_points(program.kind, max_points, program.source_line)
-    main, parts = page_names(program.name, CONTROLLER, len(chunks), max_len=name_max)
+    del joints, created, max_points     # a main program of calls holds no positions; KRL modules have no date
+    main, *parts = program_names(files)
     if not parts:
         return None
     return {main: _main_src(main, parts, _comment_lines(program)),

@@ -69,10 +69,10 @@ from datetime import datetime
 import numpy as np
 
 from robopp.emit._common import (NOT_NUMBER, NO_DATE, NUMBER, Columns, Emitter, ReadProgram, SpeedUnit,
-                                WrittenSpeeds, ascii_text, decimal_values, decimals, defined_rows, fixed,
-                                fixed_pattern, int_setting, page_names, part_mark, position_table, quantize,
-                                rows_text, run_pattern, run_table, scan_lines, si_speeds, speed_texts,
-                                split_points, within_pattern, written_chords, written_speeds)
+                                 WrittenSpeeds, ascii_text, decimal_values, decimals, defined_rows, fixed,
+                                 fixed_pattern, int_setting, page_names, part_mark, position_table, program_names,
+                                 quantize, rows_text, run_pattern, run_table, scan_lines, si_speeds, speed_texts,
+                                 split_points, within_pattern, written_chords, written_speeds)
 from robopp.emit.config import (check_turn_boundaries, check_unflagged_axes, fanuc_config_from_joints,
                                 fanuc_config_from_text, fanuc_config_text, fanuc_turn_boundaries,
                                 fanuc_unflagged_axes)
@@ -316,10 +316,8 @@ def recomment_ls(files: dict[str, str], program, profile, *, joints: bool = Fals
     kept while their ``/ATTR`` COMMENT (the first comment) is the same. None for a program in one
     file or a new first comment (render it again).
     """
-    del joints      # a main program of calls holds no positions
-    name_max, max_points = _program_limits(profile, max_points)
-    chunks = split_points(program.kind, max_points, program.source_line)
-    main, parts = page_names(program.name, CONTROLLER, len(chunks), max_len=name_max)
+    del joints, max_points      # a main program of calls holds no positions; the parts are those of ``files``
+    main, *parts = program_names(files)
     comment = _label(program)
     if not parts or files[parts[0]].split("\n", 4)[3] != _attr_comment(comment):
         return None

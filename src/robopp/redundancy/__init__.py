@@ -114,5 +114,5 @@ from robopp.redundancy.problem import feed_directions, tcp_rotation
 from robopp.redundancy.report import pose_table, selection_summary
 
 __all__ = ["OBJECTIVES", "PoseSelection", "select_poses", "path_optimum", "fixed_gamma_stiffness", "pose_table",
-           "tcp_rotation", "feed_directions", "margin_incursions", "selection_summary", "plot_gamma_map", "MAX_GAMMA_STEP",
-           "ROTATION_COST", "SMOOTHNESS"]
+           "tcp_rotation", "feed_directions", "margin_incursions", "selection_summary", "plot_gamma_map",
+           "MAX_GAMMA_STEP", "ROTATION_COST", "SMOOTHNESS"]

@@ -216,10 +216,11 @@ def _ban_swinging_rapids(prob, reached, q, active, good, tw_steps, shifts) -> No
     points ``reached`` (T,) from poses q (T + 1, G, B, 6) (branches ``active`` (b,) of B). The exact
     check is lazy, in :func:`_chain_in_corridor`; what is left outside gets via points (robopp.rapids)."""
     G = q.shape[1]
-    t, bi, gi, si = np.nonzero(good[np.flatnonzero(prob.rapid[reached])])
+    rapid_steps = np.flatnonzero(prob.rapid[reached])
+    t, bi, gi, si = np.nonzero(good[rapid_steps])
     if not len(t):
         return
-    t = np.flatnonzero(prob.rapid[reached])[t]
+    t = rapid_steps[t]
     for part in range(0, len(t), _RAPID_BATCH):                      # candidates of every rapid at once
         c = slice(part, part + _RAPID_BATCH)
         gp = (gi[c] - shifts[si[c]] - tw_steps[t[c]]) % G

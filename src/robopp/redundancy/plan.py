@@ -240,7 +240,7 @@ def fixed_gamma_stiffness(profile, toolpath: Toolpath, *, gamma: float = 0.0, st
     _, gamma_points = _point_gammas(gamma, "fixed", toolpath.n_points)
     prob, _ = _make_problem(profile, toolpath, _stiff_directions(toolpath, stiff_dir),
                             DEFAULT_LIMITS if limits is None else limits)
-    plan = _Plan(np.empty(toolpath.n_points), np.empty(toolpath.n_points, dtype=int), np.empty((toolpath.n_points, 6)))
+    plan = _Plan.unfilled(toolpath.n_points)
     _plan_fixed(prob, toolpath, plan, None, gamma_points, 0.0, 0.0, False, by_stiffness=stiff_dir is not None)
     return _stiffness_index(prob, plan.q, prob.r)
 
@@ -256,6 +256,11 @@ class _Plan:
     map_idx: list = field(default_factory=list)     # per run: the γ map's sample point indices
     map_H: list = field(default_factory=list)       # per run: H (m, G) [N/m] at them, NaN infeasible
     flat_runs: list = field(default_factory=list)   # (a, b): runs where H does not depend on γ
+
+    @classmethod
+    def unfilled(cls, n: int) -> "_Plan":
+        """A plan of n points, its arrays not yet filled."""
+        return cls(np.empty(n), np.empty(n, dtype=int), np.empty((n, 6)))
 
 
 @dataclass(frozen=True)
@@ -304,7 +309,7 @@ def _select_poses(profile, toolpath: Toolpath, *, objective, gamma, stiff_dir, l
     feed = _stiff_directions(toolpath, stiff_dir)
     prob, z_user = _make_problem(profile, toolpath, feed, lim, branches, home)
     grid = gamma + np.arange(n_gamma) * (2 * np.pi / n_gamma)
-    plan = _Plan(np.empty(n), np.empty(n, dtype=int), np.empty((n, 6)))
+    plan = _Plan.unfilled(n)
     if objective == "fixed":
         _plan_fixed(prob, toolpath, plan, grid, gamma_points, sample_spacing, sample_angle, gamma_map,
                     by_stiffness=stiff_dir is not None)
