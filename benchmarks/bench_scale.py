@@ -79,6 +79,17 @@ xyz = np.loadtxt(rows, delimiter=",", usecols=(0, 1, 2), ndmin=2)
 print(len(xyz), time.perf_counter() - start)
 """
 
+#: Writes the raster of about argv[1] points to argv[2], in a child: a child's peak RSS starts at
+#: its parent's RSS when it was forked (Linux keeps the high-water mark across exec), so the
+#: parent never holds the big text.
+_WRITE_RASTER = """
+import sys
+sys.path.insert(0, sys.argv[3])
+from bench_scale import raster_cls
+with open(sys.argv[2], "w", encoding="ascii") as f:
+    f.write(raster_cls(int(sys.argv[1])))
+"""
+
 #: One conversion in process, every stage timed (argv: CLS file, robot, objective, output file).
 _STAGES = """
 import json, math, resource, sys, time, warnings
@@ -88,8 +99,10 @@ import robopp.rapids as rapids
 from robopp.emit import write_program
 from robopp.robot.profile import load_profile
 from robopp.blas import single_blas_thread
+from robopp._lazy import defer_import
 stages = {"imports": time.perf_counter() - start}
-single_blas_thread()                  # as the command line runs
+single_blas_thread()                  # as the command line runs (robopp.cli.console.start_run)
+defer_import("matplotlib.pyplot")
 source, robot, objective, out = sys.argv[1:5]
 warnings.simplefilter("ignore")
 
@@ -218,7 +231,7 @@ def main(argv=None) -> int:
         folder = Path(tmp)
         for n in sizes:
             cls_path = folder / f"raster_{n}.cls"
-            cls_path.write_text(raster_cls(n), encoding="ascii")
+            _python(_WRITE_RASTER, str(n), str(cls_path), str(Path(__file__).resolve().parent))
             runs = {}
             for objective in ("stiffness", "fixed"):
                 out_dir = folder / f"out_{n}_{objective}"
