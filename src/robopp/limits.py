@@ -28,6 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robopp.robot.cell import point_blocks
+
 __all__ = ["Limits", "DEFAULT_LIMITS", "RAPID_SAMPLES", "RAPID_SLACK", "STEP_TOLERANCE", "step_travel",
            "step_bound", "rapid_corridor", "margin_cost"]
 
@@ -165,12 +167,16 @@ def step_travel(p: np.ndarray, axis: np.ndarray, limits: Limits = DEFAULT_LIMITS
     Returns
     -------
     ndarray, shape (n - 1,)
+        Computed a block of steps at a time (:func:`robopp.robot.cell.point_blocks`: bounded memory).
     """
     p, axis = np.asarray(p, float), np.asarray(axis, float)
-    if len(p) < 2:
-        return np.zeros(0)
-    turn = np.arccos(np.clip(np.sum(axis[1:] * axis[:-1], axis=1), -1.0, 1.0))
-    return np.linalg.norm(np.diff(p, axis=0), axis=1) + limits.step_lever * turn
+    travel = np.empty(max(len(p) - 1, 0))
+    for steps in point_blocks(len(travel)):
+        ends = slice(steps.start, steps.stop + 1)                   # the points of those steps
+        tip, ax = p[ends], axis[ends]
+        turn = np.arccos(np.clip(np.sum(ax[1:] * ax[:-1], axis=1), -1.0, 1.0))
+        travel[steps] = np.linalg.norm(np.diff(tip, axis=0), axis=1) + limits.step_lever * turn
+    return travel
 
 
 def step_bound(p: np.ndarray, axis: np.ndarray, limits: Limits = DEFAULT_LIMITS) -> np.ndarray:
@@ -180,7 +186,11 @@ def step_bound(p: np.ndarray, axis: np.ndarray, limits: Limits = DEFAULT_LIMITS)
     ``step_length`` beyond: the controller interpolates between sparse points in Cartesian
     space, so their joint steps grow with the distance.
     """
-    return limits.max_joint_step * np.maximum(1.0, step_travel(p, axis, limits) / limits.step_length)
+    bound = step_travel(p, axis, limits)
+    bound /= limits.step_length
+    np.maximum(bound, 1.0, out=bound)
+    bound *= limits.max_joint_step
+    return bound
 
 
 def rapid_corridor(x: np.ndarray, up: np.ndarray, limits: Limits = DEFAULT_LIMITS):

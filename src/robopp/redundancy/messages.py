@@ -13,6 +13,7 @@ from robopp.errors import ReachError, RobotppError, StepBoundError
 from robopp.limits import DEFAULT_LIMITS, Limits
 from robopp.redundancy.problem import (_evaluate, _flange_poses, _Problem, _singularity_angles,
                                        _wrist_distance)
+from robopp.robot.cell import point_blocks
 from robopp.robot.kinematics import elbow_singularity_measure, wrap_angle, wrist_singularity_measure
 from robopp.toolpath import Toolpath
 
@@ -100,24 +101,42 @@ def margin_incursions(kinematics, q_min, q_max, q: np.ndarray, limits: Limits = 
     """
     q = np.asarray(q, float).reshape(-1, 6)
     q_min, q_max = np.asarray(q_min, float), np.asarray(q_max, float)
-    return incursions_of_measures(np.minimum(q - q_min, q_max - q), wrist_singularity_measure(kinematics, q),
-                                  elbow_singularity_measure(kinematics, q), limits)
+    nearest = np.empty(len(q))                      # distance [rad] of the nearest joint from its limit
+    nearest_joint = np.empty(len(q), dtype=np.intp)
+    wrist, elbow = np.empty(len(q)), np.empty(len(q))
+    for rows in point_blocks(len(q)):               # the (n, 6) distances a block at a time
+        dist = np.minimum(q[rows] - q_min, q_max - q[rows])
+        nearest[rows], nearest_joint[rows] = dist.min(axis=1), np.argmin(dist, axis=1)
+        wrist[rows] = _from_singular(wrist_singularity_measure(kinematics, q[rows]))
+        elbow[rows] = _from_singular(elbow_singularity_measure(kinematics, q[rows]))
+    return _incursions(nearest, nearest_joint, wrist, elbow, limits)
 
 
 def incursions_of_measures(dist: np.ndarray, wrist_measure, elbow_measure, limits: Limits = DEFAULT_LIMITS) -> dict:
     """:func:`margin_incursions` from what a caller already has of the poses: each joint's distance
     from its nearer limit (n, 6) [rad] and the wrist and elbow singularity measures (n,) (0
     singular, 1 far; :mod:`robopp.robot.kinematics`)."""
-    wrist = np.arcsin(np.minimum(wrist_measure, 1.0)).reshape(-1)
-    elbow = np.arcsin(np.minimum(elbow_measure, 1.0)).reshape(-1)
+    return _incursions(dist.min(axis=1), np.argmin(dist, axis=1), _from_singular(wrist_measure),
+                       _from_singular(elbow_measure), limits)
+
+
+def _from_singular(measure) -> np.ndarray:
+    """Angle from singular [rad] (n,) of wrist or elbow singularity measures (n,)."""
+    return np.arcsin(np.minimum(measure, 1.0)).reshape(-1)
+
+
+def _incursions(nearest: np.ndarray, nearest_joint: np.ndarray, wrist: np.ndarray, elbow: np.ndarray,
+                limits: Limits) -> dict:
+    """:func:`margin_incursions` from the distance [rad] (n,) of each pose's nearest joint from its
+    limit, that joint's index (n,), and the wrist and elbow angles from singular [rad] (n,)."""
     out = {}
-    for name, value, margin in (("joint", dist.min(axis=1), limits.joint_margin),
+    for name, value, margin in (("joint", nearest, limits.joint_margin),
                                 ("wrist", wrist, limits.wrist_margin), ("elbow", elbow, limits.elbow_margin)):
         inside = np.flatnonzero(value < margin)
         at = int(np.argmin(value)) if len(value) else None
         out[name] = {"points": inside, "closest": float(value[at]) if at is not None else math.inf, "at": at,
                      "margin": margin}
-    out["joint"]["joints"] = np.argmin(dist, axis=1)[out["joint"]["points"]] + 1
+    out["joint"]["joints"] = nearest_joint[out["joint"]["points"]] + 1
     return out
 
 

@@ -19,6 +19,7 @@ from robopp.redundancy.problem import (_evaluate, _make_problem, _moves, _rapid_
                                        feed_directions, tcp_rotation)
 from robopp.redundancy.repair import _fewer_turns, _fine_repaired
 from robopp.redundancy.turns import _fine
+from robopp.robot.cell import point_blocks
 from robopp.robot.kinematics import wrap_angle
 from robopp.toolpath import MotionKind, Toolpath
 
@@ -448,7 +449,9 @@ def _selection(profile, toolpath, prob, z_user, plan: _Plan, feed, grid, objecti
         rapid_dev[ends] = _rapid_excess(prob, ends, q[ends - 1], q[ends] - q[ends - 1])[1]
     warns += _margin_warnings(prob, toolpath, q)
     T_ut = np.zeros((n, 4, 4))
-    T_ut[:, :3, :3], T_ut[:, :3, 3], T_ut[:, 3, 3] = tcp_rotation(z_user, plan.gamma), toolpath.p, 1.0
+    for rows in point_blocks(n):
+        T_ut[rows, :3, :3] = tcp_rotation(z_user[rows], plan.gamma[rows])
+    T_ut[:, :3, 3], T_ut[:, 3, 3] = toolpath.p, 1.0
     have_map = gamma_map and len(plan.map_idx) > 0
     return PoseSelection(
         q=q, gamma=wrap_angle(plan.gamma), branch=prob.branches[plan.bpos], H=H, T_user_tcp=T_ut,

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robopp.limits import RAPID_SAMPLES, RAPID_SLACK, Limits, margin_cost, rapid_corridor, step_bound
-from robopp.robot.cell import jacobian_tcp, tcp_positions
+from robopp.robot.cell import jacobian_tcp, point_blocks, tcp_positions
 from robopp.robot.kinematics import (REACH_TOL, OPWParameters, _arm_solutions, _joint_from_theta, _wrist_bend,
                                      _wrist_rotation, _wrist_turns, elbow_singularity_measure, ik, turn_remainder,
                                      wrap_angle, wrist_singularity_measure)
@@ -87,26 +87,27 @@ def feed_directions(toolpath: Toolpath) -> np.ndarray:
         if b - a == 1:
             r[a] = p[a] - p[a - 1] if a > 0 else 0.0
             continue
-        seg = p[a:b]
-        d = np.empty_like(seg)
-        d[1:-1] = seg[2:] - seg[:-2]
-        d[0] = seg[1] - seg[0]
-        d[-1] = seg[-1] - seg[-2]
-        r[a:b] = d
-    norm = np.linalg.norm(r, axis=1)
+        np.subtract(p[a + 2:b], p[a:b - 2], out=r[a + 1:b - 1])
+        r[a] = p[a + 1] - p[a]
+        r[b - 1] = p[b - 1] - p[b - 2]
+    norm = np.empty(len(p))
+    for rows in point_blocks(len(p)):
+        norm[rows] = np.linalg.norm(r[rows], axis=1)
     good = norm > 1e-12
     if not np.any(good):
         r[:] = [1.0, 0.0, 0.0]
         return r
-    # nearest point with a direction (ties to the earlier one)
-    idx = np.flatnonzero(good)
-    pos = np.searchsorted(idx, np.arange(len(p)))
-    left = idx[np.clip(pos - 1, 0, len(idx) - 1)]
-    right = idx[np.clip(pos, 0, len(idx) - 1)]
-    here = np.arange(len(p))
-    take = np.where(np.abs(here - left) <= np.abs(right - here), left, right)
-    take[good] = idx
-    return r[take] / norm[take][:, None]
+    bad = np.flatnonzero(~good)
+    if len(bad):
+        # nearest point with a direction (ties to the earlier one)
+        idx = np.flatnonzero(good)
+        pos = np.searchsorted(idx, bad)
+        left = idx[np.clip(pos - 1, 0, len(idx) - 1)]
+        right = idx[np.clip(pos, 0, len(idx) - 1)]
+        take = np.where(np.abs(bad - left) <= np.abs(right - bad), left, right)
+        r[bad], norm[bad] = r[take], norm[take]
+    r /= norm[:, None]
+    return r
 
 
 
@@ -115,7 +116,8 @@ class _Problem:
     """Everything the evaluation of a pose needs, in the robot base frame."""
 
     kin: object
-    A: np.ndarray             # (n, 3, 3) R_base_tcp at γ = 0
+    z_user: np.ndarray        # (n, 3) TCP z axes, workpiece frame (R_base_tcp at γ = 0: :func:`_base_frames`)
+    R_bw: np.ndarray          # (3, 3) the workpiece frame's rotation in the base frame
     p: np.ndarray             # (n, 3) TCP positions, base frame
     r: np.ndarray             # (n, 3) stiff directions, base frame
     T_ft: np.ndarray          # (4, 4) T_flange_tcp [m]
@@ -141,19 +143,24 @@ class _Problem:
 def _make_problem(profile, toolpath: Toolpath, feed: np.ndarray, lim: Limits, branches=None, home=None):
     """The :class:`_Problem` of ``toolpath`` in the cell of ``profile`` (stiff directions ``feed``
     (n, 3), workpiece frame), and the TCP z axes (n, 3) in the workpiece frame."""
-    z_user = -np.asarray(toolpath.axis, dtype=float)
-    z_user = z_user / np.linalg.norm(z_user, axis=1, keepdims=True)
     R_bw, p_bw = profile.T_base_workpiece[:3, :3], profile.T_base_workpiece[:3, 3]
+    axis, n = np.asarray(toolpath.axis, dtype=float), toolpath.n_points
+    z_user = np.empty((n, 3))
+    for rows in point_blocks(n):
+        z = -axis[rows]
+        z_user[rows] = z / np.linalg.norm(z, axis=1, keepdims=True)
+    p = toolpath.p @ R_bw.T             # one product for the whole path: BLAS may take another kernel for a block
+    p += p_bw
     q_min, q_max = np.asarray(profile.q_min, float), np.asarray(profile.q_max, float)
     branches = np.asarray(sorted(set(int(x) for x in (_FRONT_BRANCHES if branches is None else branches))))
     span = q_max - q_min
     # beyond step_length the bound grows with the travel, which the written program's rounded
     # positions (pulses: hundredths of a mm at the TCP) shorten: the planner keeps that much in hand
     pair_bound = step_bound(toolpath.p, toolpath.axis, lim)
-    pair_bound = np.maximum(np.minimum(pair_bound, lim.max_joint_step),
-                            pair_bound - lim.max_joint_step * _TRAVEL_SLACK / lim.step_length)
+    slack = pair_bound - lim.max_joint_step * _TRAVEL_SLACK / lim.step_length
+    np.maximum(np.minimum(pair_bound, lim.max_joint_step, out=pair_bound), slack, out=pair_bound)
     prob = _Problem(
-        kin=profile.kinematics, A=R_bw @ tcp_rotation(z_user), p=toolpath.p @ R_bw.T + p_bw,
+        kin=profile.kinematics, z_user=z_user, R_bw=R_bw, p=p,
         r=feed @ R_bw.T, T_ft=np.asarray(profile.T_flange_tcp, float), R_ft=profile.T_flange_tcp[:3, :3], p_ft=profile.T_flange_tcp[:3, 3],
         lo=q_min, hi=q_max, wraps=span >= _WRAP_SPAN, windowed=(span > 2 * np.pi) & (span < _WRAP_SPAN),
         window_centre=(q_min + q_max) / 2,
@@ -175,9 +182,16 @@ def _wrist_distance(kin, T_base_flange: np.ndarray, back: bool):
 
 
 
-def _flange_poses(prob: _Problem, idx: np.ndarray, gam: np.ndarray) -> np.ndarray:
-    """T_base_flange (m, g, 4, 4) at points idx (m,) and γ values gam (m, g)."""
-    A = prob.A[idx]
+def _base_frames(prob: _Problem, idx: np.ndarray) -> np.ndarray:
+    """R_base_tcp (m, 3, 3) at γ = 0 at points idx (m,): made when asked (72 bytes a point, not held)."""
+    return prob.R_bw @ tcp_rotation(prob.z_user[idx])
+
+
+
+def _flange_poses(prob: _Problem, idx: np.ndarray, gam: np.ndarray, frames: np.ndarray | None = None) -> np.ndarray:
+    """T_base_flange (m, g, 4, 4) at points idx (m,) and γ values gam (m, g); ``frames``: their
+    :func:`_base_frames` (m, 3, 3) when the caller has them."""
+    A = _base_frames(prob, idx) if frames is None else frames
     c, s = np.cos(gam)[..., None], np.sin(gam)[..., None]
     x = c * A[:, None, :, 0] + s * A[:, None, :, 1]
     y = -s * A[:, None, :, 0] + c * A[:, None, :, 1]
@@ -342,13 +356,16 @@ def _evaluate(prob: _Problem, idx: np.ndarray, gam: np.ndarray, need_H: bool, ev
     cost = np.zeros((m, g, B))
     rows = max(1, _CHUNK // g)
     staged = not every_pose and isinstance(prob.kin, OPWParameters)
-    for s in range(0, m, rows):
-        T = _flange_poses(prob, idx[s:s + rows], gam[s:s + rows]).reshape(-1, 4, 4)
-        qs, oks, c = _feasible_poses(prob, T) if staged else _all_poses(prob, T)
-        k = len(qs) // g
-        q[s:s + k] = qs.reshape(k, g, B, 6)
-        ok[s:s + k] = oks.reshape(k, g, B)
-        cost[s:s + k] = c.reshape(k, g, B)
+    for block in point_blocks(m, rows):                     # the frames of a block of whole chunks at once
+        frames = _base_frames(prob, idx[block])
+        for s in range(block.start, block.stop, rows):
+            at = s - block.start
+            T = _flange_poses(prob, idx[s:s + rows], gam[s:s + rows], frames[at:at + rows]).reshape(-1, 4, 4)
+            qs, oks, c = _feasible_poses(prob, T) if staged else _all_poses(prob, T)
+            k = len(qs) // g
+            q[s:s + k] = qs.reshape(k, g, B, 6)
+            ok[s:s + k] = oks.reshape(k, g, B)
+            cost[s:s + k] = c.reshape(k, g, B)
     H = np.full((m, g, B), np.nan)
     if need_H and np.any(ok):
         # H is the same on both wrist branches of an arm pose (J4 and J6 turned by pi, J5 negated:
@@ -407,7 +424,8 @@ def _rapid_excess(prob: _Problem, i: int, q0: np.ndarray, dq: np.ndarray, s: np.
     parts = ([] if start is None else [start[:, None, :]]) + [x] + ([] if end is None else [end[:, None, :]])
     x = np.concatenate(parts, axis=1) if len(parts) > 1 else x
     ends, which = np.unique(np.broadcast_to(np.asarray(i), (k,)), return_inverse=True)
-    up = -(prob.A[ends - 1, :, 2] + prob.A[ends, :, 2])              # one per rapid, not per candidate
+    z_before, z_after = np.split(_base_frames(prob, np.concatenate([ends - 1, ends]))[:, :, 2], 2)
+    up = -(z_before + z_after)                                      # one per rapid, not per candidate
     up = up / np.array([max(float(np.linalg.norm(u)), 1e-12) for u in up])[:, None]
     excess, sweep, dip, _ = rapid_corridor(x, up[which.reshape(-1)], prob.limits)
     return excess + RAPID_SLACK, sweep, dip

@@ -12,6 +12,7 @@ import numpy as np
 from robopp.limits import DEFAULT_LIMITS, Limits, step_bound
 from robopp.redundancy.plan import PoseSelection
 from robopp.redundancy.problem import _evaluate, _flange_poses, _make_problem, _wrist_distance, feed_directions
+from robopp.robot.cell import point_blocks
 from robopp.toolpath import MotionKind, Toolpath
 
 
@@ -77,14 +78,17 @@ def selection_summary(selection: PoseSelection, toolpath: Toolpath) -> dict:
     kind = np.asarray(toolpath.kind)
     feed = kind == MotionKind.FEED
     Hs = selection.H[feed] if feed.any() else selection.H[np.isfinite(selection.H)]
-    steps = np.abs(np.diff(selection.q, axis=0))
+    q = selection.q
+    step = np.empty(max(len(q) - 1, 0))         # largest joint change [rad] of each step, a block at a time
+    for steps in point_blocks(len(step)):
+        step[steps] = np.abs(np.diff(q[steps.start:steps.stop + 1], axis=0)).max(axis=1)
     inside = kind[1:] != MotionKind.RAPID
     largest, joint, ratio = 0.0, None, 0.0
     if inside.any():
-        s = steps[inside]
-        flat_i = int(np.argmax(s))
-        largest, joint = float(np.degrees(s.flat[flat_i])), flat_i % 6 + 1
-        ratio = float((s.max(axis=1) / step_bound(toolpath.p, toolpath.axis, selection.limits)[inside]).max())
+        s = step[inside]
+        k = int(np.flatnonzero(inside)[np.argmax(s)])       # the first step with the largest change
+        largest, joint = float(np.degrees(step[k])), int(np.argmax(np.abs(q[k + 1] - q[k]))) + 1
+        ratio = float((s / step_bound(toolpath.p, toolpath.axis, selection.limits)[inside]).max())
     rapid = np.flatnonzero(kind[1:] == MotionKind.RAPID)
     dev = selection.rapid_deviation[rapid + 1] if len(selection.rapid_deviation) else np.zeros(0)
     return {
@@ -94,7 +98,7 @@ def selection_summary(selection: PoseSelection, toolpath: Toolpath) -> dict:
         "largest_joint_step_deg": largest,
         "largest_joint_step_joint": joint,
         "largest_joint_step_bound_ratio": ratio,
-        "largest_rapid_joint_change_deg": float(np.degrees(steps[rapid].max())) if len(rapid) else None,
+        "largest_rapid_joint_change_deg": float(np.degrees(step[rapid].max())) if len(rapid) else None,
         "largest_rapid_deviation_mm": float(1e3 * np.nanmax(dev)) if np.isfinite(dev).any() else None,
         "gamma_range_deg": [float(np.degrees(selection.gamma.min())), float(np.degrees(selection.gamma.max()))]
         if len(selection.gamma) else None,

@@ -14,6 +14,7 @@ from dataclasses import replace
 import numpy as np
 
 from robopp.redundancy.problem import _evaluate, _Problem, _rapid_excess
+from robopp.robot.cell import point_blocks
 
 
 def _resolve_turns(prob: _Problem, q: np.ndarray, q_prev: np.ndarray, blocks=None):
@@ -23,14 +24,14 @@ def _resolve_turns(prob: _Problem, q: np.ndarray, q_prev: np.ndarray, blocks=Non
     run winds a joint further than its range on one turn, it is split at the first of them
     that lets the pieces fit (greedily, longest pieces first), nearest the pose before.
 
-    Returns (q, problem, swings): problem None or (joint, sentence) (a stretch between two blocks
-    that fits on no turn); swings a list of (index, joint) where the turn changes.
+    Returns (q, problem, swings): q the given array, changed in place (a whole path's poses are not
+    copied); problem None or (joint, sentence) (a stretch between two blocks that fits on no turn);
+    swings a list of (index, joint) where the turn changes.
     """
-    q = q.copy()
     cuts = np.union1d([0, len(q)], [] if blocks is None else blocks).astype(int)
     swings = []
     for j in np.flatnonzero(prob.wraps):
-        u = np.unwrap(q[:, j])
+        u = _unwrap(q[:, j])
 
         def turns(lo_u, hi_u):
             return np.arange(math.ceil((prob.lo[j] - lo_u) / (2 * np.pi) - 1e-12),
@@ -61,6 +62,25 @@ def _resolve_turns(prob: _Problem, q: np.ndarray, q_prev: np.ndarray, blocks=Non
 
 
 
+def _unwrap(x: np.ndarray) -> np.ndarray:
+    """``np.unwrap(x)`` [rad] of a 1-D array, the same numbers, a block of steps at a time (numpy's holds
+    six arrays of the path's length): the running sum of the corrections goes on from block to block."""
+    u = np.array(x, dtype=float)
+    total = None
+    for steps in point_blocks(len(x) - 1):
+        step = np.diff(x[steps.start:steps.stop + 1])
+        wrapped = np.mod(step + np.pi, 2 * np.pi) - np.pi           # the step, in [-pi, pi)
+        np.copyto(wrapped, np.pi, where=(wrapped == -np.pi) & (step > 0))
+        correction = wrapped - step
+        np.copyto(correction, 0, where=np.abs(step) < np.pi)
+        if total is not None:
+            correction[0] += total[-1]                              # one sum in order along the whole path
+        total = np.cumsum(correction)
+        u[steps.start + 1:steps.stop + 1] += total
+    return u
+
+
+
 def _in_one_turn(prob: _Problem, q0: np.ndarray, joints) -> _Problem:
     """``prob`` with the wrapping ``joints`` kept in the 360° window about their values ``q0`` [rad]
     (moved inside the limits): a path can then not wind them further than one turn."""
@@ -74,10 +94,14 @@ def _in_one_turn(prob: _Problem, q0: np.ndarray, joints) -> _Problem:
 
 
 def _step_violations(q: np.ndarray, bound: np.ndarray) -> np.ndarray:
-    """Indices k (into the move) where some joint changes by more than bound[k-1] from k-1 to k."""
+    """Indices k (into the move) where some joint changes by more than bound[k-1] from k-1 to k (a
+    block of steps at a time: bounded memory)."""
     if len(q) < 2:
         return np.zeros(0, dtype=int)
-    return np.flatnonzero(np.any(np.abs(np.diff(q, axis=0)) > bound[:, None] + 1e-9, axis=1)) + 1
+    return np.concatenate([
+        np.flatnonzero(np.any(np.abs(np.diff(q[steps.start:steps.stop + 1], axis=0)) > bound[steps, None] + 1e-9,
+                              axis=1)) + steps.start + 1
+        for steps in point_blocks(len(q) - 1)])
 
 
 
@@ -85,7 +109,8 @@ def _fine(prob, a, b, gamma, bpos, q_prev, poses=None):
     """Poses at every point of the run [a, b) for γ (n_run,) and branch positions (n_run,).
 
     ``poses``: (q (n_run, 6), ok (n_run,)) of :func:`robopp.redundancy.problem._evaluate` at those γ
-    and branches, when the caller has them (the same values: they are not computed again).
+    and branches, when the caller has them (the same values: they are not computed again); their q
+    becomes the returned q (turned in place).
 
     Returns (q (n_run, 6) on the turns the robot runs, failure, swings) with failure None or
     one of ("pose", bad point indices), ("turns", (joint, sentence)), ("step", run-relative indices),

@@ -3,7 +3,8 @@
 Frames (docs/architecture.md): the robot base frame (URDF ``base``), the flange (``tool0``), the
 TCP (``T_flange_tcp``, the tool), the workpiece (user) frame ``T_base_workpiece``. Lengths in
 metres, angles in radians. Every function takes stacks of configurations and has no Python loop
-over points (:func:`tcp_positions` loops over blocks of them, for bounded memory).
+over points (:func:`tcp_positions` loops over blocks of them, for bounded memory: :func:`point_blocks`,
+which the whole-path computations elsewhere share).
 
 - :func:`tcp_poses`: ``T_base_tcp = fk(q) @ T_flange_tcp``
 - :func:`tcp_positions`: their translations
@@ -41,21 +42,28 @@ def tcp_poses(kinematics, q, T_flange_tcp: np.ndarray) -> np.ndarray:
     return np.asarray(fk(kinematics, q)).reshape(-1, 4, 4) @ np.asarray(T_flange_tcp, float)
 
 
-#: Configurations :func:`tcp_positions` takes at once: the forward kinematics of a stack holds ~1 KB
-#: of intermediate arrays a point, so a block holds ~16 MB whatever the number of points (each
-#: row's numbers are its own, the same as of all the rows at once).
+#: Configurations (points) a whole-path computation takes at once (:func:`point_blocks`): the forward
+#: kinematics of a stack holds ~1 KB of intermediate arrays a point, so a block holds ~16 MB whatever
+#: the number of points (each row's numbers are its own, the same as of all the rows at once).
 POSITION_BLOCK = 1 << 14
+
+
+def point_blocks(n: int, unit: int = 1):
+    """Slices [start, stop) that cover ``range(n)``: the one loop of a per-point computation in bounded
+    memory. Each has :data:`POSITION_BLOCK` rows rounded down to whole ``unit`` rows (at least one
+    unit; chunks of ``unit`` inside keep their bounds), the last one shorter."""
+    block = unit * max(1, POSITION_BLOCK // unit)
+    return (slice(start, min(start + block, n)) for start in range(0, n, block))
 
 
 def tcp_positions(kinematics, q, T_flange_tcp: np.ndarray) -> np.ndarray:
     """TCP positions in the robot base frame [m], shape (n, 3), contiguous (not a view that would keep
-    the (n, 4, 4) poses alive), computed :data:`POSITION_BLOCK` configurations at a time; see
-    :func:`tcp_poses`."""
+    the (n, 4, 4) poses alive), computed a block of configurations at a time (:func:`point_blocks`);
+    see :func:`tcp_poses`."""
     q = np.asarray(q, dtype=float).reshape(-1, 6)
     T_ft = np.asarray(T_flange_tcp, float)
     p = np.empty((len(q), 3))
-    for start in range(0, len(q), POSITION_BLOCK):
-        rows = slice(start, start + POSITION_BLOCK)
+    for rows in point_blocks(len(q)):
         p[rows] = tcp_poses(kinematics, q[rows], T_ft if T_ft.ndim == 2 else T_ft[rows])[:, :3, 3]
     return p
 
