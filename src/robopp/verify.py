@@ -15,7 +15,8 @@ import numpy as np
 from robopp.errors import ParseError
 from robopp.toolpath import Toolpath
 
-__all__ = ["ProgramMotion", "read_program_files", "deviation_from_toolpath", "check_rendered"]
+__all__ = ["ProgramMotion", "MotionBlock", "read_program_files", "program_reads", "motion_blocks",
+           "deviation_from_toolpath", "check_rendered"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,6 +51,34 @@ class ProgramMotion:
     tcp_moves: tuple | None = None
 
 
+@dataclass(frozen=True, slots=True)
+class MotionBlock:
+    """Whole files of a program's motion, in execution order (:func:`motion_blocks`).
+
+    Attributes
+    ----------
+    start : int
+        Index of the block's first point in the whole motion.
+    files, reads : tuple of Path, tuple of ReadProgram
+        The files read since the block before, with motion or without, and what each read.
+    q, T_user_tcp, kind, tcp_moves
+        As :class:`ProgramMotion`, of the block's points only (``tcp_moves`` of each from the
+        point before it, across blocks too).
+    """
+
+    start: int
+    files: tuple
+    reads: tuple
+    q: np.ndarray
+    T_user_tcp: np.ndarray
+    kind: np.ndarray
+    tcp_moves: tuple
+
+    @property
+    def n_points(self) -> int:
+        return len(self.q)
+
+
 def read_program_files(path: Path, profile, *, T_base_user=None, T_flange_tcp=None, frames=None) -> ProgramMotion:
     """Read a program (any registered format, with its companion files) and the programs it calls
     (beside it, ``NAME.<suffix>``).
@@ -66,49 +95,118 @@ def read_program_files(path: Path, profile, *, T_base_user=None, T_flange_tcp=No
         A file that does not read, a called program that is missing, a position in a user
         frame or with a tool whose values are not known.
     """
-    from robopp.emit import cell_frames, get_emitter
-    from robopp.timing._replay import tcp_chords_and_angles
+    from robopp.emit import cell_frames
 
-    path = Path(path)
+    if frames is None:
+        frames = cell_frames(profile, T_base_user=T_base_user, T_flange_tcp=T_flange_tcp)
+    read = list(program_reads(Path(path), profile))
+    files, reads = (tuple(column) for column in zip(*read))
+    moving = [r for r in reads if r.n_points]
+    if not moving:
+        return ProgramMotion(reads, files, np.zeros((0, 6)), np.zeros((0, 4, 4)),
+                             np.zeros(0, dtype=np.int8), (np.zeros(0), np.zeros(0)))
+    n = sum(r.n_points for r in moving)          # filled block by block: no second copy of the whole motion
+    q, poses, kind = (np.empty((n, 6)), np.empty((n, 4, 4)),
+                      np.empty(n, dtype=np.result_type(*(r.kind for r in moving))))
+    chord, angle = np.empty(n), np.empty(n)
+    for block in motion_blocks(read, profile, frames):
+        rows = slice(block.start, block.start + block.n_points)
+        q[rows], poses[rows], kind[rows] = block.q, block.T_user_tcp, block.kind
+        chord[rows], angle[rows] = block.tcp_moves
+    return ProgramMotion(reads, files, q, poses, kind, (chord, angle))
+
+
+def program_reads(path: Path, profile):
+    """(file, ReadProgram) of a program and of the programs it calls, read one at a time in execution
+    order: the main program first, then each called one (beside its caller) where it is called.
+
+    Raises
+    ------
+    ParseError
+        A file that does not read, a called program that is missing.
+    """
+    from robopp.emit import get_emitter
+
     emitter = get_emitter(path.suffix)
-    reads, files = [], []
     beside: dict[Path, dict[str, Path]] = {}        # folder -> {NAME: the first program file so called}
 
     def visit(file: Path, caller: str | None, line: int):
         if not file.exists():
             raise ParseError(caller or str(file), line, 0, f"called program {file.name} not found beside it")
         read = emitter.read_file(profile, file)
-        reads.append(read)
-        files.append(file)
+        yield file, read
         if read.calls and file.parent not in beside:
             programs = beside[file.parent] = {}
             for p in file.parent.iterdir():
                 if p.suffix.lower() == path.suffix.lower():
                     programs.setdefault(p.stem.upper(), p)
         for call in read.calls:
-            visit(beside[file.parent].get(call.upper(), file.parent / f"{call}{path.suffix.upper()}"), str(file), 0)
+            yield from visit(beside[file.parent].get(call.upper(), file.parent / f"{call}{path.suffix.upper()}"),
+                             str(file), 0)
 
-    visit(path, None, 0)
-    moving = [r for r in reads if r.n_points]
-    if frames is None:
-        frames = cell_frames(profile, T_base_user=T_base_user, T_flange_tcp=T_flange_tcp)
-    if not moving:
-        return ProgramMotion(tuple(reads), tuple(files), np.zeros((0, 6)), np.zeros((0, 4, 4)),
-                             np.zeros(0, dtype=np.int8), (np.zeros(0), np.zeros(0)))
-    n = sum(r.n_points for r in moving)          # filled file by file: no second copy of the whole motion
-    q, poses, kind = (np.empty((n, 6)), np.empty((n, 4, 4)),
-                      np.empty(n, dtype=np.result_type(*(r.kind for r in moving))))
-    chord, angle = np.empty(n), np.empty(n)
-    last, a = np.zeros((0, 4, 4)), 0     # the TCP pose [base frame] before a file's first point
-    for read in moving:
-        b = a + read.n_points
-        q[a:b], poses[a:b], T_base_tcp = _read_motion(profile, read, frames)
-        kind[a:b] = read.kind
+    return visit(path, None, 0)
+
+
+def motion_blocks(reads, profile, frames, points: float | None = None):
+    """The motion of ``reads`` ((file, ReadProgram) in execution order, e.g. :func:`program_reads`) as
+    :class:`MotionBlock` s of whole files in the frames ``frames`` (:func:`robopp.emit.cell_frames`),
+    each of at least ``points`` points (the last may have fewer, or none, but not one point alone:
+    numpy multiplies a single row by a vector in another rounding than a stack of rows; ``math.inf``:
+    one block). Each file's numbers are its own whatever the block (its chords from the last point
+    before it).
+
+    A block is made once its files are read, so what is held is a block's files and motion, not the
+    program's. Default ``points``: :data:`robopp.robot.cell.POSITION_BLOCK` (bounded intermediate
+    arrays, ~1 KB a point, in few enough blocks that their calls cost nothing).
+    """
+    from robopp.robot.cell import POSITION_BLOCK
+
+    points = POSITION_BLOCK if points is None else points
+    ready, pending, start, count = [], [], 0, 0     # ready: a block's files, made once more than a point follows
+    last = np.zeros((0, 4, 4))          # the TCP pose [base frame] before a file's first point
+    for file, read in reads:
+        pending.append((file, read))
+        count += read.n_points
+        if ready and count > 1:
+            block, last = _block(ready, start, last, profile, frames)
+            yield block
+            ready, start = [], start + block.n_points
+        if count >= points and not ready:
+            ready, pending, count = pending, [], 0
+    if count == 1:                      # a last point alone goes with the block before
+        ready, pending = ready + pending, []
+    for files in (ready, pending):
+        if files:
+            block, last = _block(files, start, last, profile, frames)
+            yield block
+            start += block.n_points
+
+
+def _block(pending, start: int, last: np.ndarray, profile, frames) -> tuple[MotionBlock, np.ndarray]:
+    """The :class:`MotionBlock` of the (file, read) pairs ``pending`` from point ``start`` on, after the
+    TCP pose ``last`` (1, 4, 4) [base frame] (none: (0, 4, 4)); and the pose after it."""
+    from robopp.timing._replay import tcp_chords_and_angles
+
+    q, poses, kind, chord, angle = [], [], [], [], []
+    for _, read in pending:
+        if not read.n_points:
+            continue
+        q_read, poses_read, T_base_tcp = _read_motion(profile, read, frames)
         by_angle = np.isfinite(read.angular_speed) if read.angular_speed is not None else np.zeros(read.n_points, bool)
         moves = tcp_chords_and_angles(np.concatenate([last, T_base_tcp]), np.r_[np.zeros(len(last), bool), by_angle])
-        chord[a:b], angle[a:b] = moves[0][len(last):], moves[1][len(last):]
-        last, a = T_base_tcp[-1:], b
-    return ProgramMotion(tuple(reads), tuple(files), q, poses, kind, (chord, angle))
+        q.append(q_read)
+        poses.append(poses_read)
+        kind.append(read.kind)
+        chord.append(moves[0][len(last):])
+        angle.append(moves[1][len(last):])
+        last = T_base_tcp[-1:]
+    files, reads = (tuple(column) for column in zip(*pending))
+    if not q:
+        return MotionBlock(start, files, reads, np.zeros((0, 6)), np.zeros((0, 4, 4)), np.zeros(0, dtype=np.int8),
+                           (np.zeros(0), np.zeros(0))), last
+    joined = (np.concatenate(q), np.concatenate(poses), np.concatenate(kind), np.concatenate(chord),
+              np.concatenate(angle)) if len(q) > 1 else (q[0], poses[0], kind[0], chord[0], angle[0])
+    return MotionBlock(start, files, reads, *joined[:3], joined[3:]), last
 
 
 def _read_motion(profile, read, frames) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -151,9 +249,10 @@ def deviation_from_toolpath(T_user_tcp: np.ndarray, toolpath: Toolpath) -> tuple
 def check_rendered(files: dict[str, str], suffix: str, profile, *, toolpath: Toolpath, limits=None):
     """Run ``robopp check`` on rendered program texts before they are written.
 
-    The texts go into a private temporary folder with the profile's line ends (exactly the
-    bytes :func:`robopp.emit.write_program` would write), and :func:`robopp.checking.check_program`
-    reads them back against ``toolpath`` with ``limits``.
+    The texts go into a private temporary folder with the profile's line ends, one file at a time
+    (the names and bytes :func:`robopp.emit.write_program` would write), and
+    :func:`robopp.checking.check_program_summary` reads them back against ``toolpath`` with ``limits``,
+    block by block.
 
     Parameters
     ----------
@@ -170,7 +269,8 @@ def check_rendered(files: dict[str, str], suffix: str, profile, *, toolpath: Too
 
     Returns
     -------
-    CheckResult
+    CheckSummary
+        The rows, notes and replayed cycle time (no per-point arrays).
 
     Raises
     ------
@@ -179,15 +279,20 @@ def check_rendered(files: dict[str, str], suffix: str, profile, *, toolpath: Too
     """
     import tempfile
 
-    from robopp.checking import check_program
-    from robopp.emit import write_program
+    from robopp.checking import check_program_summary
+    from robopp.emit._common import newline_of, program_targets
     from robopp.errors import ProgramCheckError
     from robopp.limits import DEFAULT_LIMITS
 
     name = next(iter(files))
+    newline = newline_of(profile)
     with tempfile.TemporaryDirectory(prefix="robopp-check-") as folder:
-        main = write_program(files, Path(folder) / f"{name}.{suffix.lstrip('.')}", profile, durable=False)[0]
-        result = check_program(main, profile, toolpath=toolpath, limits=DEFAULT_LIMITS if limits is None else limits)
+        targets = program_targets(files, Path(folder) / f"{name}.{suffix.lstrip('.')}", profile)
+        for target, text in targets.items():     # encoded one at a time: not a second copy of the program
+            target.write_bytes((text.replace("\n", newline) if newline != "\n" else text).encode("ascii"))
+        main = next(iter(targets))
+        result = check_program_summary(main, profile, toolpath=toolpath,
+                                       limits=DEFAULT_LIMITS if limits is None else limits)
     if not result.ok:
         failures = [f"{row.check}: worst {'-' if row.worst is None else format(row.worst, '.4g')} against "
                     f"{row.limit} at {row.where}"

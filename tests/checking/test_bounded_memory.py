@@ -1,6 +1,6 @@
 """The render's and the check's per-move numbers taken in bounded blocks (issue 17): the TCP positions,
-chords and angles of a program's joints, the replay's joint steps and the check's joint steps are, bit
-for bit, those of whole arrays at once."""
+chords and angles of a program's joints, the replay's joint steps and the check of a program read back
+block by block are, bit for bit, those of whole arrays at once."""
 
 from __future__ import annotations
 
@@ -9,10 +9,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-import robopp.checking.report as report_module
 import robopp.robot.cell as cell_module
 import robopp.timing._replay as replay_module
-from robopp.checking.report import step_row
+from robopp.checking.report import MAX_LISTED
+from robopp.errors import RobotppWarning
 from robopp.limits import DEFAULT_LIMITS
 from robopp.robot.cell import tcp_poses, tcp_positions
 from robopp.robot.chain import ChainKinematics
@@ -91,14 +91,80 @@ def test_replay_in_blocks_is_the_replay_of_whole_arrays(monkeypatch):
             _bits(whole.segment_time, whole.joint_ratio, whole.worst_joint, whole.tcp_speed, whole.chord)
 
 
-def test_the_joint_steps_in_blocks_are_those_of_whole_arrays(monkeypatch):
-    profile = load_profile("lrmate200ic")            # J3 from the horizontal: a conversion per row
-    q, kind = random_joint_motion(profile, 70, 6, 0.3)
-    T = tcp_poses(profile.kinematics, q, profile.T_flange_tcp)
-    tight = replace(DEFAULT_LIMITS, max_joint_step=np.radians(0.5), step_length=100.0)   # many over it
-    where = str
-    whole = step_row(profile, q, kind, T, tight, where)
-    assert whole.violations > 5
-    for block in (1, 3, 16):
-        monkeypatch.setattr(report_module, "STEP_BLOCK", block)
-        assert step_row(profile, q, kind, T, tight, where) == whole, f"blocks of {block}"
+def _random_program(profile, n: int, seed: int):
+    """A program of n random joint positions (30 % joint moves) at random speeds, and CL points near its
+    TCP poses (some off by more than the deviation limit, some feeds below the written speed)."""
+    from robopp.program import RobotProgram
+    from robopp.robot.transforms import invert_transform
+    from robopp.toolpath import Toolpath
+
+    q, kind = random_joint_motion(profile, n, seed, 0.3)
+    rng = np.random.default_rng(seed)
+    speed = np.where(kind == MotionKind.FEED, rng.uniform(0.01, 0.5, n), rng.uniform(0.2, 1.0, n))
+    T = invert_transform(profile.T_base_workpiece) @ tcp_poses(profile.kinematics, q, profile.T_flange_tcp)
+    program = RobotProgram("RANDOM", q, T, kind, speed, np.arange(1, n + 1), T_flange_tcp=profile.T_flange_tcp)
+    off = rng.random(n) < 0.2
+    p = T[:, :3, 3] + np.where(off[:, None], 1e-4, 1e-7) * rng.standard_normal((n, 3))
+    feed = np.where(kind == MotionKind.FEED, speed * rng.uniform(0.99, 1.2, n), np.nan)
+    toolpath = Toolpath(p, -T[:, :3, 2], kind, feed, np.arange(1, n + 1), np.zeros(n, int), source="random.cls")
+    return program, toolpath
+
+
+def _arrays(result) -> list[bytes]:
+    sweeps = [getattr(result.sweeps, name) for name in type(result.sweeps).__slots__]
+    return _bits(result.q, result.kind, result.margin, result.wrist, result.elbow, result.position_error,
+                 result.axis_error, result.position_tol, result.angle_tol, result.speed_ratio, result.tcp_speed,
+                 result.cl_feed, *sweeps)
+
+
+@pytest.mark.parametrize("robot, suffix, options", [("mh80", ".JBI", {}), ("lrmate200ic", ".LS", {"joints": True}),
+                                                    ("kr120r2500pro", ".src", {"joints": True})])
+def test_the_check_in_blocks_is_the_check_of_the_whole_program(tmp_path, monkeypatch, robot, suffix, options):
+    """A program of some 25 files read and checked a few points at a time (blocks of whole files) gives the
+    rows, notes, cycle time and arrays of the program in one block, bit for bit; also matched to a
+    toolpath of other points (as a whole, read again) and without one; the summary is the result's."""
+    from robopp.checking import check_program, check_program_summary
+    from robopp.emit import get_emitter, write_program
+
+    profile = load_profile(robot)
+    program, toolpath = _random_program(profile, 300, 7)
+    with pytest.warns(RobotppWarning, match="split inside the cut"):
+        files = get_emitter(suffix).render(program, profile, max_points=13, **options)
+    main = write_program(files, tmp_path / f"RANDOM{suffix}", profile)[0]
+    tight = replace(DEFAULT_LIMITS, max_joint_step=np.radians(0.5), speed_ratio=0.5, sweep_limit=1e-3,
+                    singularity_floor=np.radians(30.0), wrist_margin=np.radians(45.0))
+    others = toolpath.subset(np.arange(0, 300, 3))
+    for cl in (toolpath, others, None):
+        monkeypatch.setattr(cell_module, "POSITION_BLOCK", 10 ** 9)
+        whole = check_program(main, profile, toolpath=cl, limits=tight)
+        assert len(whole.files) > 20 and max(len(r.messages) for r in whole.rows) == MAX_LISTED
+        for block in (1, 5, 40):
+            monkeypatch.setattr(cell_module, "POSITION_BLOCK", block)
+            blocks = check_program(main, profile, toolpath=cl, limits=tight)
+            assert (blocks.rows, blocks.notes, blocks.cycle_time) == (whole.rows, whole.notes, whole.cycle_time)
+            assert _arrays(blocks) == _arrays(whole) if cl is not None else _bits(blocks.q) == _bits(whole.q)
+            summary = check_program_summary(main, profile, toolpath=cl, limits=tight)
+            assert (summary.rows, summary.notes, summary.cycle_time, summary.n_points, summary.files,
+                    summary.positions) == (whole.rows, whole.notes, whole.cycle_time, 300, whole.files, whole.positions)
+
+
+@pytest.mark.filterwarnings("ignore:a cut is longer than the 13 positions:robopp.errors.RobotppWarning")
+def test_a_last_point_alone_is_checked_with_the_block_before(tmp_path, monkeypatch):
+    """Programs whose last file holds one point: no block is that point alone (numpy rounds the deviation
+    limits of a single row otherwise), and the check in blocks is the check at once."""
+    from robopp.checking import check_program
+    from robopp.emit import cell_frames, get_emitter, write_program
+    from robopp.verify import motion_blocks, program_reads
+
+    profile = load_profile("mh80")
+    for seed in range(20):
+        program, toolpath = _random_program(profile, 27, seed)
+        files = get_emitter(".JBI").render(program, profile, max_points=13)
+        main = write_program(files, tmp_path / f"S{seed}" / "RANDOM.JBI", profile)[0]
+        monkeypatch.setattr(cell_module, "POSITION_BLOCK", 10 ** 9)
+        whole = check_program(main, profile, toolpath=toolpath)
+        monkeypatch.setattr(cell_module, "POSITION_BLOCK", 26)
+        blocks = [b.n_points for b in motion_blocks(program_reads(main, profile), profile, cell_frames(profile))]
+        assert sum(blocks) == 27 and 1 not in blocks
+        blocked = check_program(main, profile, toolpath=toolpath)
+        assert blocked.rows == whole.rows and _arrays(blocked) == _arrays(whole), f"seed {seed}"

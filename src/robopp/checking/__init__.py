@@ -38,11 +38,11 @@ the path (:mod:`robopp.checking.plot`). The result (:mod:`robopp.checking.report
 with :meth:`CheckResult.to_dict` for ``--report``.
 """
 
-from robopp.checking.checker import check_program
+from robopp.checking.checker import check_program, check_program_summary
 from robopp.checking.match import nearest_segment_deviation
 from robopp.checking.plot import plot_check
-from robopp.checking.report import CheckResult, CheckRow
+from robopp.checking.report import CheckResult, CheckRow, CheckSummary
 from robopp.checking.sweeps import JointSweeps, joint_sweeps
 
-__all__ = ["CheckRow", "CheckResult", "JointSweeps", "check_program", "joint_sweeps",
-           "nearest_segment_deviation", "plot_check"]
+__all__ = ["CheckRow", "CheckResult", "CheckSummary", "JointSweeps", "check_program", "check_program_summary",
+           "joint_sweeps", "nearest_segment_deviation", "plot_check"]

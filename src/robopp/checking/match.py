@@ -48,7 +48,10 @@ class Deviation:
     matching : str
         How the points were matched, for the report.
     notes : tuple of str
-        What the reader should know about the matching and the limits.
+        What the reader should know about the matching.
+    tol_range : dict of str to (float, float)
+        Smallest and largest ``position_tol`` [m] of the pulse and joint positions, by kind
+        (:func:`limit_notes`).
     """
 
     position_error: np.ndarray
@@ -58,6 +61,7 @@ class Deviation:
     matched: np.ndarray
     matching: str
     notes: tuple[str, ...]
+    tol_range: dict
 
 
 def match_toolpath(profile, q: np.ndarray, T_user_tcp: np.ndarray, toolpath: Toolpath, point_kinds: np.ndarray,
@@ -105,14 +109,19 @@ def match_toolpath(profile, q: np.ndarray, T_user_tcp: np.ndarray, toolpath: Too
         matching = f"nearest CL segment (program {n} points, CL {toolpath.n_points} points)"
         notes.append(f"point counts differ: each program point is matched to the nearest CL segment "
                      f"({n} program points, {toolpath.n_points} CL points)")
-    position_tol, angle_tol, limit_notes = deviation_limits(profile, q, point_kinds, limits)
+    position_tol, angle_tol, tol_range = deviation_limits(profile, q, point_kinds, limits)
     return Deviation(position_error, axis_error, position_tol, angle_tol + axis_per_m * position_tol, matched,
-                     matching, tuple(notes + limit_notes))
+                     matching, tuple(notes), tol_range)
+
+
+#: What a pulse and a joint position may be off by (:func:`deviation_limits`), for the notes.
+QUANTISED = {"pulse": "half a pulse", "joint": "half of 0.001°"}
 
 
 def deviation_limits(profile, q: np.ndarray, point_kinds: np.ndarray, limits: Limits
-                     ) -> tuple[np.ndarray, np.ndarray, list[str]]:
-    """Position [m] and angle [rad] limits of each point, with a note per kind of position.
+                     ) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Position [m] and angle [rad] limits of each point, and the smallest and largest position limit
+    [m] of each kind of position there is among the pulse and joint ones (:func:`limit_notes`).
 
     ``limits.position_tol`` and ``angle_tol``; a pulse position is exact to half a pulse per
     joint (tighter than the limits: that is its limit), a joint position may be off by half its
@@ -121,8 +130,8 @@ def deviation_limits(profile, q: np.ndarray, point_kinds: np.ndarray, limits: Li
     """
     n = len(q)
     position_tol, angle_tol = np.full(n, limits.position_tol), np.full(n, limits.angle_tol)
-    notes = []
-    for kind_of, what in (("pulse", "half a pulse"), ("joint", "half of 0.001°")):
+    tol_range = {}
+    for kind_of in QUANTISED:
         at = point_kinds == kind_of
         if not at.any():
             continue
@@ -134,9 +143,16 @@ def deviation_limits(profile, q: np.ndarray, point_kinds: np.ndarray, limits: Li
             qp, qa = quantisation_error(profile, q[at], np.full(6, 0.5 * np.radians(1e-3)))
             position_tol[at], angle_tol[at] = np.maximum(position_tol[at], qp), np.maximum(angle_tol[at], qa)
         position_tol[at], angle_tol[at] = position_tol[at] + 1e-9, angle_tol[at] + 1e-9
-        notes.append(f"deviation limits of {kind_of} positions are {what} per joint through the Jacobian "
-                     f"({1e3 * position_tol[at].min():.4f}..{1e3 * position_tol[at].max():.4f} mm)")
-    return position_tol, angle_tol, notes
+        tol_range[kind_of] = (position_tol[at].min(), position_tol[at].max())
+    return position_tol, angle_tol, tol_range
+
+
+def limit_notes(tol_range: dict) -> list[str]:
+    """A note per kind of position of ``tol_range`` (:attr:`Deviation.tol_range`), in the order of
+    :data:`QUANTISED`."""
+    return [f"deviation limits of {kind_of} positions are {QUANTISED[kind_of]} per joint through the Jacobian "
+            f"({1e3 * tol_range[kind_of][0]:.4f}..{1e3 * tol_range[kind_of][1]:.4f} mm)"
+            for kind_of in QUANTISED if kind_of in tol_range]
 
 
 def quantisation_error(profile, q: np.ndarray, step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

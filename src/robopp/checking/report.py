@@ -1,13 +1,17 @@
-"""The check's table: one :class:`CheckRow` per check, the :class:`CheckResult`, and the notes.
+"""The check's table: one :class:`CheckRow` per check, the :class:`CheckResult` (and its
+:class:`CheckSummary`), and the notes.
 
-Each ``*_rows`` function turns one kind of measurement into rows with its worst value, its limit,
-where it is (:func:`locator`: ``point i (FILE move k)``) and the first :data:`MAX_LISTED`
-violations; the notes say what is not a violation but worth knowing (soft margins, matching,
+Each tally (``*Rows``, ``*Row``) takes one kind of measurement of a program block by block (points
+``offset``.. of it, :func:`robopp.checking.check_program`) and turns those of all the blocks into rows
+with the worst value, its limit, where it is (:class:`Locator`: ``point i (FILE move k)``) and the first
+:data:`MAX_LISTED` violations: the worst point and the violations of the whole arrays at once
+(:class:`Worst`). The notes say what is not a violation but worth knowing (soft margins, matching,
 instructions left out).
 """
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,9 +22,9 @@ from robopp.checking.sweeps import JointSweeps
 from robopp.limits import DEFAULT_LIMITS, STEP_TOLERANCE, Limits, step_bound
 from robopp.toolpath import MotionKind, Toolpath
 
-__all__ = ["CheckRow", "CheckResult", "MAX_LISTED", "locator", "deviation_rows", "margin_rows",
-           "singularity_rows", "step_row", "speed_rows", "feed_row", "sweep_rows", "controller_rows",
-           "reading_notes", "margin_notes"]
+__all__ = ["CheckRow", "CheckResult", "CheckSummary", "MAX_LISTED", "Locator", "Worst", "DeviationRows", "MarginRows",
+           "SingularityRows", "StepRow", "SpeedRows", "FeedRow", "SweepRows", "controller_rows", "MarginNotes",
+           "ReadingNotes", "reading_notes"]
 
 #: Largest number of individual violations listed per check in a report.
 MAX_LISTED = 50
@@ -61,8 +65,19 @@ class CheckRow:
         return self.violations == 0
 
 
+class _Verdict:
+    """``ok`` of a check's ``rows``: shared by :class:`CheckResult` and :class:`CheckSummary`."""
+
+    __slots__ = ()
+
+    @property
+    def ok(self) -> bool:
+        """True when no row has a violation."""
+        return all(row.ok for row in self.rows)
+
+
 @dataclass(frozen=True, slots=True)
-class CheckResult:
+class CheckResult(_Verdict):
     """Everything :func:`robopp.checking.check_program` measured.
 
     Attributes
@@ -132,11 +147,6 @@ class CheckResult:
     limits: Limits = DEFAULT_LIMITS
 
     @property
-    def ok(self) -> bool:
-        """True when no row has a violation."""
-        return all(row.ok for row in self.rows)
-
-    @property
     def n_points(self) -> int:
         return len(self.q)
 
@@ -191,189 +201,321 @@ class CheckResult:
         }
 
 
-def locator(moving):
-    """point index -> 'FILE move k' (1-based move number within its file), for ``moving`` (file, read) pairs."""
-    starts = np.cumsum([0] + [r.n_points for _, r in moving])
+@dataclass(frozen=True, slots=True)
+class CheckSummary(_Verdict):
+    """What :func:`robopp.checking.check_program_summary` found: a :class:`CheckResult` without its
+    per-point arrays (the attributes are those of the same name there).
 
-    def where(i: int) -> str:
-        k = int(np.searchsorted(starts, i, side="right") - 1)
-        k = min(k, len(moving) - 1)
-        return f"point {i} ({moving[k][0].name} move {i - starts[k] + 1})"
+    Attributes
+    ----------
+    program, robot, files, positions, cycle_time, rows, notes, limits
+        As :class:`CheckResult`.
+    n_points : int
+        Points of the motion.
+    """
 
-    return where
+    program: str
+    robot: str
+    files: tuple[str, ...]
+    positions: str
+    n_points: int
+    cycle_time: float
+    rows: tuple[CheckRow, ...]
+    notes: tuple[str, ...] = field(default_factory=tuple)
+    limits: Limits = DEFAULT_LIMITS
 
 
-# ----------------------------------------------------------------------------- rows
 
-def _ratio_row(check: str, value: np.ndarray, limit: np.ndarray, where, what: str) -> CheckRow:
+class Locator:
+    """point index -> 'FILE move k' (1-based move number within its file) of the files with motion
+    :meth:`add` ed so far, in execution order."""
+
+    def __init__(self):
+        self.names, self.starts = [], [0]
+
+    def add(self, file: Path, n_points: int) -> None:
+        self.names.append(file.name)
+        self.starts.append(self.starts[-1] + n_points)
+
+    def __call__(self, i: int) -> str:
+        k = min(bisect.bisect_right(self.starts, i) - 1, len(self.names) - 1)
+        return f"point {i} ({self.names[k]} move {i - self.starts[k] + 1})"
+
+
+# ----------------------------------------------------------------------------- rows, block by block
+
+class Worst:
+    """The worst of a measure over blocks of points where ``np.argmax`` (``lowest``: ``np.argmin``) of the
+    whole array finds it (the first of equal values, the first NaN), with what its row says of it; and
+    the violations: how many, with the messages of the first :data:`MAX_LISTED`."""
+
+    def __init__(self, lowest: bool = False):
+        self.lowest, self.score, self.kept, self.count, self.messages = lowest, None, None, 0, []
+
+    def add(self, score: np.ndarray, bad: np.ndarray, keep, message) -> None:
+        """``score`` (k,) and ``bad`` (k,) bool of a block's points; ``keep(i)``: what the row takes of
+        point ``i`` of the block if it is the worst; ``message(i)``: the text of violation ``i``."""
+        if len(score):
+            i = int(np.argmin(score) if self.lowest else np.argmax(score))
+            if self.score is None or _worse(score[i], self.score, self.lowest):
+                self.score, self.kept = score[i], keep(i)
+        found = np.flatnonzero(bad)
+        self.messages += [message(int(i)) for i in found[:MAX_LISTED - len(self.messages)]]
+        self.count += len(found)
+
+
+def _worse(value, than, lowest: bool) -> bool:
+    """Whether ``value`` is the worst rather than ``than`` found before it, as ``np.argmax`` (argmin) decides."""
+    if math.isnan(than):
+        return False
+    return math.isnan(value) or (value < than if lowest else value > than)
+
+
+class _Range:
+    """Smallest and largest value over blocks (NaN if any is), and the first."""
+
+    def __init__(self):
+        self.first = self.low = self.high = None
+
+    def add(self, values: np.ndarray) -> None:
+        if len(values):
+            low, high = values.min(), values.max()
+            self.first = values[0] if self.first is None else self.first
+            self.low, self.high = (low, high) if self.low is None else (np.minimum(self.low, low),
+                                                                       np.maximum(self.high, high))
+
+
+class _RatioRow:
     """A row for a value with a per-point limit: the worst is the point nearest its limit."""
-    if not len(value):
-        return CheckRow(check, None, "-", None, "", 0)
-    ratio = value / limit
-    worst = int(np.argmax(ratio))
-    bad = np.flatnonzero(ratio > 1.0)
-    same = np.ptp(limit) < 1e-12 * max(1.0, float(limit.max()))
-    text = f"<= {limit[0]:.4f}" if same else f"<= {limit[worst]:.4f} here ({limit.min():.4f}..{limit.max():.4f})"
-    return CheckRow(check, float(value[worst]), text, worst, where(worst), len(bad),
-                    tuple(f"{where(i)}: {value[i]:.4f} {what} (limit {limit[i]:.4f})" for i in bad[:MAX_LISTED]))
+
+    def __init__(self, check: str, what: str):
+        self.check, self.what, self.worst, self.limit = check, what, Worst(), _Range()
+
+    def add(self, offset: int, value: np.ndarray, limit: np.ndarray, where) -> None:
+        ratio = value / limit
+        self.worst.add(ratio, ratio > 1.0, lambda i: (offset + i, value[i], limit[i]),
+                       lambda i: f"{where(offset + i)}: {value[i]:.4f} {self.what} (limit {limit[i]:.4f})")
+        self.limit.add(limit)
+
+    def row(self, where) -> CheckRow:
+        if self.limit.first is None:
+            return CheckRow(self.check, None, "-", None, "", 0)
+        worst, value, limit = self.worst.kept
+        low, high = self.limit.low, self.limit.high
+        same = high - low < 1e-12 * max(1.0, float(high))
+        text = f"<= {self.limit.first:.4f}" if same else f"<= {limit:.4f} here ({low:.4f}..{high:.4f})"
+        return CheckRow(self.check, float(value), text, worst, where(worst), self.worst.count,
+                        tuple(self.worst.messages))
 
 
-def deviation_rows(deviation, where) -> list[CheckRow]:
+class DeviationRows:
     """Position [mm] and tool-axis [deg] deviation from the CL points (:class:`robopp.checking.match.Deviation`)."""
-    return [_ratio_row("deviation position [mm]", 1e3 * deviation.position_error, 1e3 * deviation.position_tol,
-                       where, "from its CL point"),
-            _ratio_row("deviation tool axis [deg]", np.degrees(deviation.axis_error), np.degrees(deviation.angle_tol),
-                       where, "tool axis off")]
+
+    def __init__(self):
+        self.position = _RatioRow("deviation position [mm]", "from its CL point")
+        self.axis = _RatioRow("deviation tool axis [deg]", "tool axis off")
+
+    def add(self, offset: int, deviation, where) -> None:
+        self.position.add(offset, 1e3 * deviation.position_error, 1e3 * deviation.position_tol, where)
+        self.axis.add(offset, np.degrees(deviation.axis_error), np.degrees(deviation.angle_tol), where)
+
+    def rows(self, where) -> list[CheckRow]:
+        return [self.position.row(where), self.axis.row(where)]
 
 
-def margin_rows(profile, q: np.ndarray, margin: np.ndarray, where) -> list[CheckRow]:
+class MarginRows:
     """One row per joint: its smallest margin to the joint limits [deg] (negative: outside)."""
-    q_min, q_max = np.asarray(profile.q_min, float), np.asarray(profile.q_max, float)
-    rows = []
-    for j in range(6):
-        values = np.degrees(margin[:, j])
-        bad = np.flatnonzero(margin[:, j] < 0.0)
-        worst = int(np.argmin(values)) if len(q) else None
-        messages = tuple(f"{where(i)}: J{j + 1} = {np.degrees(q[i, j]):.3f}° outside "
-                         f"[{np.degrees(q_min[j]):.3f}, {np.degrees(q_max[j]):.3f}]°" for i in bad[:MAX_LISTED])
-        rows.append(CheckRow(f"joint margin J{j + 1} [deg]", None if worst is None else float(values[worst]),
-                             ">= 0", worst, "" if worst is None else where(worst), len(bad), messages))
-    return rows
+
+    def __init__(self, profile):
+        self.q_min, self.q_max = np.asarray(profile.q_min, float), np.asarray(profile.q_max, float)
+        self.worst = [Worst(lowest=True) for _ in range(6)]
+
+    def add(self, offset: int, q: np.ndarray, margin: np.ndarray, where) -> None:
+        """``margin`` (k, 6) [rad] of the joints ``q`` (k, 6) [rad] of points ``offset``.."""
+        for j, worst in enumerate(self.worst):
+            values = np.degrees(margin[:, j])
+            worst.add(values, margin[:, j] < 0.0, lambda i: (offset + i, values[i]),
+                      lambda i: f"{where(offset + i)}: J{j + 1} = {np.degrees(q[i, j]):.3f}° outside "
+                                f"[{np.degrees(self.q_min[j]):.3f}, {np.degrees(self.q_max[j]):.3f}]°")
+
+    def rows(self, where) -> list[CheckRow]:
+        rows = []
+        for j, worst in enumerate(self.worst):
+            at, value = worst.kept or (None, None)
+            rows.append(CheckRow(f"joint margin J{j + 1} [deg]", None if at is None else float(value), ">= 0", at,
+                                 "" if at is None else where(at), worst.count, tuple(worst.messages)))
+        return rows
 
 
-def singularity_rows(wrist: np.ndarray, elbow: np.ndarray, limits: Limits, where) -> list[CheckRow]:
+class SingularityRows:
     """The wrist and elbow singularity measures against their floors."""
-    rows = []
-    for label, measure, floor in (("wrist |sin θ5|", wrist, limits.wrist_floor),
-                                  ("elbow measure", elbow, limits.elbow_floor)):
-        bad = np.flatnonzero(measure < math.sin(floor) - 1e-12)
-        worst = int(np.argmin(measure)) if len(measure) else None
-        rows.append(CheckRow(
-            f"singularity {label}", None if worst is None else float(measure[worst]),
-            f">= {math.sin(floor):.4f} ({math.degrees(floor):g}°)", worst,
-            "" if worst is None else where(worst), len(bad),
-            tuple(f"{where(i)}: {label} = {measure[i]:.4f} within {math.degrees(floor):g}° "
-                  f"of singular" for i in bad[:MAX_LISTED])))
-    return rows
+
+    def __init__(self, limits: Limits):
+        self.checks = [(label, floor, Worst(lowest=True)) for label, floor in
+                       (("wrist |sin θ5|", limits.wrist_floor), ("elbow measure", limits.elbow_floor))]
+
+    def add(self, offset: int, wrist: np.ndarray, elbow: np.ndarray, where) -> None:
+        for (label, floor, worst), measure in zip(self.checks, (wrist, elbow)):
+            worst.add(measure, measure < math.sin(floor) - 1e-12, lambda i: (offset + i, measure[i]),
+                      lambda i: f"{where(offset + i)}: {label} = {measure[i]:.4f} within {math.degrees(floor):g}° "
+                                f"of singular")
+
+    def rows(self, where) -> list[CheckRow]:
+        rows = []
+        for label, floor, worst in self.checks:
+            at, value = worst.kept or (None, None)
+            rows.append(CheckRow(f"singularity {label}", None if at is None else float(value),
+                                 f">= {math.sin(floor):.4f} ({math.degrees(floor):g}°)", at,
+                                 "" if at is None else where(at), worst.count, tuple(worst.messages)))
+        return rows
 
 
-#: Moves :func:`step_row` takes at once (their joints and poses, bounded memory; each move's numbers
-#: are its own whatever the block).
-STEP_BLOCK = 1 << 14
-
-
-def step_row(profile, q, kind, T_user_tcp, limits: Limits, where) -> CheckRow:
+class StepRow:
     """Largest joint change of each linear move over its bound (:func:`robopp.limits.step_bound`)."""
-    from robopp.robot.conventions import controller_from_joints
 
-    text = f"<= 1 (bound {math.degrees(limits.max_joint_step):g}° per {1e3 * limits.step_length:g} mm)"
-    is_linear = np.asarray(kind)[1:] == MotionKind.FEED
-    if not is_linear.any():
-        return CheckRow("joint step / bound", None, text, None, "", 0)
-    linear = np.flatnonzero(is_linear) + 1
-    change, joint, bound = np.empty(len(linear)), np.empty(len(linear), dtype=np.int64), np.empty(len(linear))
-    done = 0
-    for start in range(0, len(q) - 1, STEP_BLOCK):      # the moves ending at start + 1 .. stop, in bounded memory
-        stop = min(start + STEP_BLOCK, len(q) - 1)
-        at = np.flatnonzero(is_linear[start:stop])
+    def __init__(self, profile, limits: Limits):
+        self.profile, self.limits, self.worst, self.linear = profile, limits, Worst(), False
+
+    def add(self, offset: int, q, kind, T_user_tcp, where) -> None:
+        """The moves ending at points 1.. of the joints ``q`` (k, 6) [rad], kinds and TCP poses (k, 4, 4)
+        [m] of points ``offset``.. (point 0 the one before the block, or the program's first)."""
+        from robopp.robot.conventions import controller_from_joints
+
+        at = np.flatnonzero(np.asarray(kind)[1:] == MotionKind.FEED)
         if not len(at):
-            continue
-        qc = controller_from_joints(profile, q[start:stop + 1])
+            return
+        self.linear = True
+        qc = controller_from_joints(self.profile, q)
         step = np.abs(qc[at + 1] - qc[at])
-        rows = slice(done, done + len(at))
-        change[rows], joint[rows] = step.max(axis=1), np.argmax(step, axis=1)
-        T = T_user_tcp[start:stop + 1]
-        bound[rows] = step_bound(T[:, :3, 3], T[:, :3, 2], limits)[at]
-        done += len(at)
-    ratio = change / (bound + STEP_TOLERANCE)
-    worst = int(np.argmax(ratio))
-    bad = np.flatnonzero(ratio > 1.0)
-    return CheckRow(
-        "joint step / bound", float(ratio[worst]), text, int(linear[worst]),
-        f"{where(int(linear[worst]))} J{joint[worst] + 1}", len(bad),
-        tuple(f"{where(int(linear[k]))}: J{joint[k] + 1} moves {np.degrees(change[k]):.2f}° from the point "
-              f"before, bound {np.degrees(bound[k]):.2f}°" for k in bad[:MAX_LISTED]))
+        change, joint = step.max(axis=1), np.argmax(step, axis=1)
+        bound = step_bound(T_user_tcp[:, :3, 3], T_user_tcp[:, :3, 2], self.limits)[at]
+        ratio = change / (bound + STEP_TOLERANCE)
+        point = offset + 1 + at
+        self.worst.add(ratio, ratio > 1.0, lambda k: (int(point[k]), ratio[k], joint[k]),
+                       lambda k: f"{where(int(point[k]))}: J{joint[k] + 1} moves {np.degrees(change[k]):.2f}° from "
+                                 f"the point before, bound {np.degrees(bound[k]):.2f}°")
+
+    def row(self, where) -> CheckRow:
+        text = (f"<= 1 (bound {math.degrees(self.limits.max_joint_step):g}° per "
+                f"{1e3 * self.limits.step_length:g} mm)")
+        if not self.linear:
+            return CheckRow("joint step / bound", None, text, None, "", 0)
+        at, ratio, joint = self.worst.kept
+        return CheckRow("joint step / bound", float(ratio), text, at, f"{where(at)} J{joint + 1}", self.worst.count,
+                        tuple(self.worst.messages))
 
 
-def speed_rows(profile, speeds, limits: Limits, where) -> list[CheckRow]:
+class SpeedRows:
     """Joint speed over its limit and TCP speed [mm/s] of the replayed program
     (:class:`robopp.checking.replay.ReplayedSpeeds`)."""
-    ratio, worst_joint, tcp_speed = speeds.speed_ratio, speeds.worst_joint, speeds.tcp_speed
-    bad = np.flatnonzero(ratio > limits.speed_ratio)
-    worst = int(np.argmax(ratio)) if len(ratio) else None
-    joint_row = CheckRow(
-        "joint speed / limit", None if worst is None else float(ratio[worst]), f"<= {limits.speed_ratio:g}",
-        worst, "" if worst is None else f"{where(worst)} J{worst_joint[worst] + 1}", len(bad),
-        tuple(f"{where(i)}: J{worst_joint[i] + 1} at {ratio[i]:.3f} × its limit "
-              f"{np.degrees(profile.dq_max[worst_joint[i]]):.1f}°/s" for i in bad[:MAX_LISTED]))
-    linear = np.isfinite(tcp_speed)
-    tcp_ratio = np.where(linear, tcp_speed / profile.tcp_speed_max, 0.0)
-    bad = np.flatnonzero(tcp_ratio > limits.speed_ratio)
-    worst = int(np.argmax(np.where(linear, tcp_speed, -np.inf))) if linear.any() else None
-    tcp_row = CheckRow(
-        "TCP speed [mm/s]", None if worst is None else float(1e3 * tcp_speed[worst]),
-        f"<= {1e3 * profile.tcp_speed_max * limits.speed_ratio:g}", worst,
-        "" if worst is None else where(worst), len(bad),
-        tuple(f"{where(i)}: V = {1e3 * tcp_speed[i]:.1f} mm/s" for i in bad[:MAX_LISTED]))
-    return [joint_row, tcp_row]
+
+    def __init__(self, profile, limits: Limits):
+        self.profile, self.limits, self.joint, self.tcp, self.linear = profile, limits, Worst(), Worst(), False
+
+    def add(self, offset: int, ratio, worst_joint, tcp_speed, where) -> None:
+        """Speed ratio (k,), its joint (k,) and TCP speed (k,) [m/s] of points ``offset``.."""
+        dq_max = self.profile.dq_max
+        self.joint.add(ratio, ratio > self.limits.speed_ratio, lambda i: (offset + i, ratio[i], worst_joint[i]),
+                       lambda i: f"{where(offset + i)}: J{worst_joint[i] + 1} at {ratio[i]:.3f} × its limit "
+                                 f"{np.degrees(dq_max[worst_joint[i]]):.1f}°/s")
+        linear = np.isfinite(tcp_speed)
+        self.linear |= bool(linear.any())
+        tcp_ratio = np.where(linear, tcp_speed / self.profile.tcp_speed_max, 0.0)
+        self.tcp.add(np.where(linear, tcp_speed, -np.inf), tcp_ratio > self.limits.speed_ratio,
+                     lambda i: (offset + i, tcp_speed[i]),
+                     lambda i: f"{where(offset + i)}: V = {1e3 * tcp_speed[i]:.1f} mm/s")
+
+    def rows(self, where) -> list[CheckRow]:
+        at, ratio, joint = self.joint.kept or (None, None, None)
+        joint_row = CheckRow(
+            "joint speed / limit", None if at is None else float(ratio), f"<= {self.limits.speed_ratio:g}",
+            at, "" if at is None else f"{where(at)} J{joint + 1}", self.joint.count, tuple(self.joint.messages))
+        at, speed = self.tcp.kept if self.linear else (None, None)
+        tcp_row = CheckRow(
+            "TCP speed [mm/s]", None if at is None else float(1e3 * speed),
+            f"<= {1e3 * self.profile.tcp_speed_max * self.limits.speed_ratio:g}", at,
+            "" if at is None else where(at), self.tcp.count, tuple(self.tcp.messages))
+        return [joint_row, tcp_row]
 
 
-def feed_row(tcp_speed, cl_feed, toolpath: Toolpath, matched, excess: float, where) -> CheckRow:
+class FeedRow:
     """Programmed TCP speed of linear moves against the CAM feed of their CL point [%]."""
-    known = np.isfinite(tcp_speed) & np.isfinite(cl_feed) & (np.nan_to_num(cl_feed) > 0)
-    over = np.full(len(tcp_speed), -np.inf)
-    over[known] = 100.0 * (tcp_speed[known] / cl_feed[known] - 1.0)
-    limit = f"<= {100.0 * excess:g}"
-    if not known.any():
-        return CheckRow("feed speed over CL feed [%]", None, limit, None, "", 0)
-    worst = int(np.argmax(over))
-    bad = np.flatnonzero(over > 100.0 * excess)
-    line = np.asarray(toolpath.source_line)[matched]
-    source = Path(toolpath.source).name
-    return CheckRow(
-        "feed speed over CL feed [%]", float(over[worst]), limit, worst,
-        f"{where(worst)}, {source} line {line[worst]}", len(bad),
-        tuple(f"{where(i)}: V = {1e3 * tcp_speed[i]:.2f} mm/s, CL feed {1e3 * cl_feed[i]:.2f} mm/s "
-              f"({source} line {line[i]}), {over[i]:+.2f} %" for i in bad[:MAX_LISTED]))
+
+    def __init__(self, toolpath: Toolpath, excess: float):
+        self.line, self.source = np.asarray(toolpath.source_line), Path(toolpath.source).name
+        self.excess, self.worst, self.known = excess, Worst(), False
+
+    def add(self, offset: int, tcp_speed, cl_feed, matched, where) -> None:
+        """TCP speeds [m/s] of points ``offset``.., the CAM feed [m/s] of the CL points ``matched`` to them."""
+        known = np.isfinite(tcp_speed) & np.isfinite(cl_feed) & (np.nan_to_num(cl_feed) > 0)
+        over = np.full(len(tcp_speed), -np.inf)
+        over[known] = 100.0 * (tcp_speed[known] / cl_feed[known] - 1.0)
+        self.known |= bool(known.any())
+        line = self.line[matched]
+        self.worst.add(over, over > 100.0 * self.excess, lambda i: (offset + i, over[i], line[i]),
+                       lambda i: f"{where(offset + i)}: V = {1e3 * tcp_speed[i]:.2f} mm/s, CL feed "
+                                 f"{1e3 * cl_feed[i]:.2f} mm/s ({self.source} line {line[i]}), {over[i]:+.2f} %")
+
+    def row(self, where) -> CheckRow:
+        limit = f"<= {100.0 * self.excess:g}"
+        if not self.known:
+            return CheckRow("feed speed over CL feed [%]", None, limit, None, "", 0)
+        at, over, line = self.worst.kept
+        return CheckRow("feed speed over CL feed [%]", float(over), limit, at,
+                        f"{where(at)}, {self.source} line {line}", self.worst.count, tuple(self.worst.messages))
 
 
-def sweep_rows(sweeps: JointSweeps, limits: Limits, where) -> list[CheckRow]:
-    """Rows for the joint-move sweep, dip and largest joint change."""
-    moves = np.flatnonzero(np.isfinite(sweeps.sweep))
-    sweep_limit = np.maximum(limits.sweep_limit, limits.sweep_ratio * sweeps.length)
-    sweep_text = f"<= max({1e3 * limits.sweep_limit:g}, {limits.sweep_ratio:g} × chord)"
-    dip_text = f"<= {1e3 * limits.dip_limit:g} below lower end"
-    if not len(moves):
-        return [CheckRow("joint move sweep [mm]", None, sweep_text, None, "", 0),
-                CheckRow("joint move dip [mm]", None, dip_text, None, "", 0),
-                CheckRow("joint move largest step [deg]", None, "reported", None, "", 0)]
+class SweepRows:
+    """Rows for the joint-move sweep, dip and largest joint change (:class:`JointSweeps`)."""
 
-    def detail(i: int) -> str:
-        return (f"{where(i)}: joint move from point {i - 1} goes {1e3 * sweeps.sweep[i]:.1f} mm off its "
-                f"{1e3 * sweeps.length[i]:.1f} mm chord (limit {1e3 * sweep_limit[i]:.1f}) and "
-                f"{1e3 * sweeps.dip[i]:.2f} mm below its lower end along the tool axis (limit "
-                f"{1e3 * limits.dip_limit:g}); largest step J{sweeps.step_joint[i] + 1} "
-                f"{np.degrees(sweeps.step[i]):.1f}°")
+    def __init__(self, limits: Limits):
+        self.limits, self.sweep, self.dip, self.step = limits, Worst(), Worst(), Worst()
 
-    ratio = sweeps.sweep[moves] / sweep_limit[moves]
-    i_sweep = int(moves[np.argmax(ratio)])
-    bad_sweep = moves[ratio > 1.0]
-    i_dip = int(moves[np.argmax(sweeps.dip[moves])])
-    bad_dip = moves[sweeps.dip[moves] > limits.dip_limit]
-    i_step = int(moves[np.argmax(sweeps.step[moves])])
-    return [
-        CheckRow("joint move sweep [mm]", float(1e3 * sweeps.sweep[i_sweep]), sweep_text, i_sweep,
-                 where(i_sweep), len(bad_sweep), tuple(detail(i) for i in bad_sweep[:MAX_LISTED])),
-        CheckRow("joint move dip [mm]", float(1e3 * sweeps.dip[i_dip]), dip_text, i_dip,
-                 where(i_dip), len(bad_dip), tuple(detail(i) for i in bad_dip[:MAX_LISTED])),
-        CheckRow("joint move largest step [deg]", float(np.degrees(sweeps.step[i_step])), "reported", i_step,
-                 f"{where(i_step)} J{sweeps.step_joint[i_step] + 1}", 0),
-    ]
+    def add(self, offset: int, sweeps: JointSweeps, where) -> None:
+        limits = self.limits
+        moves = np.flatnonzero(np.isfinite(sweeps.sweep))
+        sweep_limit = np.maximum(limits.sweep_limit, limits.sweep_ratio * sweeps.length)
+
+        def detail(k: int) -> str:
+            i = moves[k]
+            return (f"{where(offset + int(i))}: joint move from point {offset + i - 1} goes "
+                    f"{1e3 * sweeps.sweep[i]:.1f} mm off its {1e3 * sweeps.length[i]:.1f} mm chord (limit "
+                    f"{1e3 * sweep_limit[i]:.1f}) and {1e3 * sweeps.dip[i]:.2f} mm below its lower end along the "
+                    f"tool axis (limit {1e3 * limits.dip_limit:g}); largest step J{sweeps.step_joint[i] + 1} "
+                    f"{np.degrees(sweeps.step[i]):.1f}°")
+
+        def point(values):
+            return lambda k: (offset + int(moves[k]), values[moves[k]])
+
+        ratio, dip = sweeps.sweep[moves] / sweep_limit[moves], sweeps.dip[moves]
+        self.sweep.add(ratio, ratio > 1.0, point(sweeps.sweep), detail)
+        self.dip.add(dip, dip > limits.dip_limit, point(sweeps.dip), detail)
+        self.step.add(sweeps.step[moves], np.zeros(0, bool),
+                      lambda k: (offset + int(moves[k]), sweeps.step[moves[k]], sweeps.step_joint[moves[k]]), detail)
+
+    def rows(self, where) -> list[CheckRow]:
+        limits = self.limits
+        sweep_text = f"<= max({1e3 * limits.sweep_limit:g}, {limits.sweep_ratio:g} × chord)"
+        dip_text = f"<= {1e3 * limits.dip_limit:g} below lower end"
+        if self.sweep.kept is None:
+            return [CheckRow("joint move sweep [mm]", None, sweep_text, None, "", 0),
+                    CheckRow("joint move dip [mm]", None, dip_text, None, "", 0),
+                    CheckRow("joint move largest step [deg]", None, "reported", None, "", 0)]
+        (i_sweep, sweep), (i_dip, dip), (i_step, step, joint) = self.sweep.kept, self.dip.kept, self.step.kept
+        return [
+            CheckRow("joint move sweep [mm]", float(1e3 * sweep), sweep_text, i_sweep, where(i_sweep),
+                     self.sweep.count, tuple(self.sweep.messages)),
+            CheckRow("joint move dip [mm]", float(1e3 * dip), dip_text, i_dip, where(i_dip), self.dip.count,
+                     tuple(self.dip.messages)),
+            CheckRow("joint move largest step [deg]", float(np.degrees(step)), "reported", i_step,
+                     f"{where(i_step)} J{joint + 1}", 0),
+        ]
 
 
-def controller_rows(profile, files, reads) -> list[CheckRow]:
+def controller_rows(profile, files, reads, n_points) -> list[CheckRow]:
     """Names (length, characters), positions per program and number formats (the emitter's ``lint``)
-    of each file against the controller: one row each."""
+    of each file against the controller: one row each. ``reads``: what each file read (its
+    :meth:`robopp.emit.ReadProgram.header` will do), ``n_points``: the points of each."""
     from robopp.emit import emitter_for, get_emitter
 
     found: dict[str, list[str]] = {"names": [], "points per program": [], "number formats": []}
@@ -384,7 +526,7 @@ def controller_rows(profile, files, reads) -> list[CheckRow]:
     max_points = int(profile.setting("max_points"))
     longest = most = 0
     lint_emitters: dict[str, object] = {}           # by suffix: get_emitter looks through the entry points
-    for file, read in zip(files, reads):
+    for file, read, count in zip(files, reads, n_points):
         name = read.name
         longest = max(longest, len(name))
         if len(name) > name_max:
@@ -392,7 +534,7 @@ def controller_rows(profile, files, reads) -> list[CheckRow]:
                                   f"takes {name_max}")
         if not emitter.name_ok(name):
             found["names"].append(f"{file.name}: name '{name}' has characters outside {emitter.name_charset}")
-        n_pos = read.n_positions if read.n_positions is not None else read.n_points
+        n_pos = read.n_positions if read.n_positions is not None else count
         most = max(most, n_pos)
         if n_pos > max_points:
             found["points per program"].append(f"{file.name}: {n_pos} positions, max_points is {max_points}")
@@ -421,50 +563,82 @@ def _lint(profile, file: Path, emitter) -> list[str]:
 
 # ----------------------------------------------------------------------------- notes
 
-def margin_notes(margin: np.ndarray, wrist: np.ndarray, elbow: np.ndarray, limits: Limits, where) -> list[str]:
+class MarginNotes:
     """Notes on poses inside the soft margins (not violations: the planner prices them), from the
-    joints' distances from their limits (n, 6) [rad] and the wrist and elbow singularity measures (n,)."""
-    from robopp.redundancy.messages import incursions_of_measures
+    joints' distances from their limits (k, 6) [rad] and the wrist and elbow singularity measures (k,)
+    of each block (:func:`robopp.redundancy.messages.incursions_of_measures`)."""
 
-    found = incursions_of_measures(margin, wrist, elbow, limits)
-    return [f"{len(info['points'])} point(s) inside the {name} margin ({math.degrees(info['margin']):g}°), closest "
-            f"{math.degrees(info['closest']):.1f}° at {where(info['at'])}"
-            for name, info in found.items() if len(info["points"])]
+    def __init__(self, limits: Limits):
+        self.limits, self.found = limits, {}
+
+    def add(self, offset: int, margin: np.ndarray, wrist: np.ndarray, elbow: np.ndarray) -> None:
+        from robopp.redundancy.messages import incursions_of_measures
+
+        for name, info in incursions_of_measures(margin, wrist, elbow, self.limits).items():
+            count, closest, at, _ = self.found.get(name, (0, None, None, info["margin"]))
+            if info["at"] is not None and (closest is None or _worse(info["closest"], closest, lowest=True)):
+                closest, at = info["closest"], offset + info["at"]
+            self.found[name] = (count + len(info["points"]), closest, at, info["margin"])
+
+    def notes(self, where) -> list[str]:
+        return [f"{count} point(s) inside the {name} margin ({math.degrees(margin):g}°), closest "
+                f"{math.degrees(closest):.1f}° at {where(at)}"
+                for name, (count, closest, at, margin) in self.found.items() if count]
+
+
+class ReadingNotes:
+    """What the reader saw that the user should know, from the files :meth:`add` ed: mixed position
+    kinds, the user frames and tools the positions use, instructions left out, the emitter's own notes
+    (``reading_notes``, of the files' :meth:`robopp.emit.ReadProgram.header`)."""
+
+    def __init__(self):
+        self.kinds, self.frames, self.tools, self.headers = {}, set(), set(), []
+
+    def add(self, read) -> None:
+        self.headers.append(read.header())
+        if not read.n_points:
+            return
+        kinds = read.kinds().astype(str)
+        for kind, count in zip(*np.unique(kinds, return_counts=True)):
+            self.kinds[str(kind)] = self.kinds.get(str(kind), 0) + int(count)
+        if read.frames is not None:
+            self.frames.update(np.asarray(read.frames)[kinds == "cartesian"].astype(int).tolist())
+        if read.tools is not None:
+            self.tools.update(np.asarray(read.tools).astype(int).tolist())
+
+    def notes(self, profile) -> list[str]:
+        from robopp.emit import emitter_for
+
+        notes = []
+        if len(self.kinds) > 1:
+            notes.append("mixed positions: " + ", ".join(f"{self.kinds[k]} {k}" for k in sorted(self.kinds)))
+        emitter = emitter_for(profile.controller)
+        frames_note = _frames_note(profile, emitter, sorted(self.frames), sorted(self.tools))
+        if frames_note:
+            notes.append(frames_note)
+        ignored: dict[str, int] = {}
+        for r in self.headers:
+            for word, count in r.ignored:
+                ignored[word] = ignored.get(word, 0) + count
+        if ignored:
+            notes.append("instructions without motion, not checked: "
+                         + ", ".join(f"{count} × {word}" for word, count in sorted(ignored.items())))
+        if emitter.reading_notes is not None:
+            notes += emitter.reading_notes(profile, tuple(self.headers))
+        return notes
 
 
 def reading_notes(profile, motion) -> list[str]:
-    """What the reader saw that the user should know: mixed position kinds, the user frames and
-    tools the positions use, instructions left out, the emitter's own notes (``reading_notes``)."""
-    from robopp.emit import emitter_for
-
-    notes = []
-    reads = [r for r in motion.reads if r.n_points]
-    kinds, counts = np.unique(np.concatenate([r.kinds().astype(str) for r in reads]) if reads else np.zeros(0, str),
-                              return_counts=True)
-    if len(kinds) > 1:
-        notes.append("mixed positions: " + ", ".join(f"{v} {k}" for k, v in zip(kinds.tolist(), counts.tolist())))
-    emitter = emitter_for(profile.controller)
-    frames_note = _frames_note(profile, emitter, reads)
-    if frames_note:
-        notes.append(frames_note)
-    ignored: dict[str, int] = {}
-    for r in motion.reads:
-        for word, count in r.ignored:
-            ignored[word] = ignored.get(word, 0) + count
-    if ignored:
-        notes.append("instructions without motion, not checked: "
-                     + ", ".join(f"{count} × {word}" for word, count in sorted(ignored.items())))
-    if emitter.reading_notes is not None:
-        notes += emitter.reading_notes(profile, motion.reads)
-    return notes
+    """:class:`ReadingNotes` of the files of ``motion`` (:class:`robopp.verify.ProgramMotion`)."""
+    tally = ReadingNotes()
+    for read in motion.reads:
+        tally.add(read)
+    return tally.notes(profile)
 
 
-def _frames_note(profile, emitter, reads) -> str | None:
-    """'positions in user frame 2, tool 3' when the positions use other frames or tools than the cell's."""
-    frames = np.unique(np.concatenate([np.asarray(r.frames)[r.kinds() == "cartesian"] for r in reads
-                                       if r.frames is not None] or [np.zeros(0, int)])).astype(int).tolist()
-    tools = np.unique(np.concatenate([np.asarray(r.tools) for r in reads if r.tools is not None]
-                                     or [np.zeros(0, int)])).astype(int).tolist()
+def _frames_note(profile, emitter, frames: list[int], tools: list[int]) -> str | None:
+    """'positions in user frame 2, tool 3' when the positions use other frames or tools than the cell's
+    (``frames``: the user frames of the Cartesian positions, ``tools``: the tools, each sorted once)."""
     own = profile.controller_settings
     frame_key, tool_key = emitter.cell_numbers or (None, None)
     own_frames = {own.get(frame_key)}

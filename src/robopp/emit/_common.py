@@ -8,7 +8,7 @@ import re
 import sys
 import warnings
 import zlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime
 from pathlib import Path
 from typing import Callable
@@ -23,6 +23,11 @@ __all__ = ["Emitter", "ReadProgram", "SpeedUnit", "WrittenSpeeds", "write_progra
 
 #: Date written when the caller gives no ``created`` (rendering never reads the clock).
 NO_DATE = datetime(2000, 1, 1, 0, 0, 0)
+
+
+#: The :class:`ReadProgram` attributes with one entry per point.
+_PER_POINT = ("kind", "speed", "pulses", "joints", "xyzwpr", "config", "duration", "angular_speed",
+              "point_positions", "frames", "tools", "lines", "position_lines")
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,6 +141,12 @@ class ReadProgram:
             return np.asarray(self.point_positions)
         return np.full(self.n_points, self.positions)
 
+    def header(self) -> "ReadProgram":
+        """This read without its points (each per-point array empty, its own copy): what it says of the
+        file as a whole, held at no cost a point."""
+        return replace(self, **{name: np.array(getattr(self, name)[:0]) for name in _PER_POINT
+                                if getattr(self, name) is not None})
+
 
 @dataclass(frozen=True, slots=True)
 class Emitter:
@@ -201,8 +212,9 @@ class Emitter:
     required_keys : tuple of str
         Top-level profile keys a profile for this controller must have (``pulses_per_degree``).
     reading_notes : callable, optional
-        ``reading_notes(profile, reads) -> list of str``: remarks on the files read, for the
-        check report (the JBI ``///RCONF`` field counts).
+        ``reading_notes(profile, reads) -> list of str``: remarks on the files read (each's
+        :meth:`ReadProgram.header`: all but its points), for the check report (the JBI
+        ``///RCONF`` field counts).
     default_robot : str, optional
         The packaged profile a command uses for this format when ``--robot`` is not given.
     upper_suffix : bool
@@ -736,14 +748,15 @@ def _formatted(fmt: str, columns, end: str) -> list[str]:
 
 
 def speed_texts(speeds: "WrittenSpeeds", feeds: tuple["SpeedUnit", ...], rapid: "SpeedUnit",
-                is_feed: np.ndarray) -> np.ndarray:
-    """(n,) object array: the number of each move's speed as written (:meth:`SpeedUnit.text` of
-    its unit, ``rapid`` for the others), formatted unit by unit."""
-    text = np.empty(len(speeds.value), dtype=object)
-    for k, unit in enumerate(feeds):
-        take = is_feed & (speeds.unit == k)
-        text[take] = fixed_text(speeds.value[take], unit.decimals)
-    text[~is_feed] = fixed_text(speeds.value[~is_feed], rapid.decimals)
+                 is_feed: np.ndarray, at: slice = slice(None)) -> np.ndarray:
+    """(k,) object array: the number of the speed of each move ``at`` as written (:meth:`SpeedUnit.text` of
+    its unit, ``rapid`` for the others), formatted unit by unit; ``is_feed`` (k,): of those moves."""
+    value, unit = speeds.value[at], speeds.unit[at]
+    text = np.empty(len(value), dtype=object)
+    for k, feed_unit in enumerate(feeds):
+        take = is_feed & (unit == k)
+        text[take] = fixed_text(value[take], feed_unit.decimals)
+    text[~is_feed] = fixed_text(value[~is_feed], rapid.decimals)
     return text
 
 
@@ -827,13 +840,17 @@ def quantize(values, decimals: int, *, up: bool = False) -> np.ndarray:
 def clamp_speeds(values: np.ndarray, low: float, high: float, what: str, unit: str, lines: np.ndarray) -> np.ndarray:
     """Clamp speeds into [low, high] with one :class:`ClampWarning` naming the first point (said where
     the emitter asked for its :func:`written_speeds`)."""
+    from robopp.robot.cell import point_blocks
+
     values = np.asarray(values, dtype=float)
     clamped = np.clip(values, low, high)
-    changed = np.flatnonzero(~np.isclose(clamped, values, rtol=0.0, atol=1e-12))
-    if len(changed):
-        i = int(changed[0])
-        warnings.warn(f"{len(changed)} {what} clamped into [{low}, {high}] {unit}; first: point {i} "
-                      f"(line {int(lines[i])}): {values[i]:.6g} -> {clamped[i]:.6g} {unit}",
+    changed, first = 0, None
+    for rows in point_blocks(len(values)):          # the comparison's arrays in bounded memory
+        at = np.flatnonzero(~np.isclose(clamped[rows], values[rows], rtol=0.0, atol=1e-12))
+        changed, first = changed + len(at), first if first is not None or not len(at) else rows.start + int(at[0])
+    if changed:
+        warnings.warn(f"{changed} {what} clamped into [{low}, {high}] {unit}; first: point {first} "
+                      f"(line {int(lines[first])}): {values[first]:.6g} -> {clamped[first]:.6g} {unit}",
                       ClampWarning, stacklevel=4)
     return clamped
 
@@ -863,26 +880,49 @@ class WrittenSpeeds:
     duration: np.ndarray
 
 
-def written_tcp(program, profile, joints: bool, decimals: int = 3) -> np.ndarray:
-    """(n, 3) TCP positions [mm] as the written positions put them (rounded to ``decimals`` as
-    written), in the user frame (Cartesian) or the base frame (joint positions, controller
-    convention, through the forward kinematics): no move is shorter than its chord between these."""
+def moves_in_blocks(n: int, moves) -> tuple[np.ndarray, np.ndarray]:
+    """(n,) chord and (n,) rotation angle of the TCP over the move ending at each of ``n`` points (0
+    for point 0), ``moves(rows)`` giving those of the points ``rows`` (a slice) as
+    :func:`robopp.timing.tcp_chords_and_angles` does, a block of points at a time
+    (:func:`robopp.robot.cell.point_blocks`), each from the point before it: each move's numbers are
+    its own, in bounded memory."""
+    from robopp.robot.cell import point_blocks
+
+    chord, angle = np.zeros(n), np.zeros(n)
+    for rows in point_blocks(n):
+        before = min(rows.start, 1)
+        block_chord, block_angle = moves(slice(rows.start - before, rows.stop))
+        chord[rows], angle[rows] = block_chord[before:], block_angle[before:]
+    return chord, angle
+
+
+def written_tcp(program, profile, joints: bool, decimals: int = 3, rows: slice = slice(None)) -> np.ndarray:
+    """(k, 3) TCP positions [mm] of the points ``rows`` as the written positions put them (rounded to
+    ``decimals`` as written), in the user frame (Cartesian) or the base frame (joint positions,
+    controller convention, through the forward kinematics): no move is shorter than its chord
+    between these."""
     if not joints:
         from robopp.robot.transforms import xyzwpr_from_pose
 
-        return np.round(xyzwpr_from_pose(program.T_user_tcp)[:, :3], decimals)
+        return np.round(xyzwpr_from_pose(program.T_user_tcp[rows])[:, :3], decimals)
     from robopp.robot.cell import tcp_positions
     from robopp.robot.conventions import controller_from_joints, joints_from_controller
 
-    deg = np.round(np.degrees(controller_from_joints(profile, program.q)), decimals)
+    deg = np.round(np.degrees(controller_from_joints(profile, program.q[rows])), decimals)
     q = joints_from_controller(profile, np.radians(deg))
     return 1000.0 * tcp_positions(profile.kinematics, q, program.T_flange_tcp)
 
 
 def written_chords(program, profile, joints: bool, decimals: int = 3) -> np.ndarray:
-    """(n,) chord [mm] between the written positions of each move (:func:`written_tcp`; 0 for point 0)."""
+    """(n,) chord [mm] between the written positions of each move (:func:`written_tcp`; 0 for point 0), a
+    block of points at a time (:func:`robopp.robot.cell.point_blocks`), each from the point before it."""
+    from robopp.robot.cell import point_blocks
+
     chord = np.zeros(program.n_points)
-    chord[1:] = np.linalg.norm(np.diff(written_tcp(program, profile, joints, decimals), axis=0), axis=1)
+    for rows in point_blocks(program.n_points):
+        before = min(rows.start, 1)
+        tcp = written_tcp(program, profile, joints, decimals, slice(rows.start - before, rows.stop))
+        chord[rows.start + 1 - before:rows.stop] = np.linalg.norm(np.diff(tcp, axis=0), axis=1)
     return chord
 
 
@@ -945,6 +985,8 @@ def written_speeds(program, controller: str, *, rapid: SpeedUnit, rapid_default:
         A feed move without a positive speed, or one slower than every unit can write
         (names the point and its source line).
     """
+    from robopp.robot.cell import point_blocks
+
     kind = np.asarray(program.kind)
     speed = np.asarray(program.speed, dtype=float)
     lines = np.asarray(program.source_line)
@@ -957,24 +999,34 @@ def written_speeds(program, controller: str, *, rapid: SpeedUnit, rapid_default:
     index = np.flatnonzero(~is_rapid)
     if not len(index):
         return WrittenSpeeds(out_unit, out_value, out_speed, out_duration)
-    moves = _feed_timing(program, index, controller, feeds, chord, angle)
-    values, fractions, choices, durations = _unit_options(feeds, moves)
-    unit = _chosen_units(feeds, moves.by_rotation, fractions, choices)
-    none = np.flatnonzero(unit < 0)
-    if len(none):
-        i = int(index[none[0]])
+    mm_s = _feed_speeds(program, index, controller, feeds)
+    none, first_none = 0, None          # moves no unit writes, and the first of them (index in ``index``)
+    for points in point_blocks(n):                  # the moves ending at a block of points, in bounded memory
+        block = slice(*np.searchsorted(index, [points.start, points.stop]))
+        if block.start == block.stop:
+            continue
+        moves = _feed_timing(program, index[block], points.start, mm_s[block], feeds, chord, angle)
+        values, fractions, choices, durations = _unit_options(feeds, moves)
+        unit = _chosen_units(feeds, moves.by_rotation, fractions, choices)
+        unwritten = np.flatnonzero(unit < 0)
+        if len(unwritten):
+            first_none = first_none if first_none is not None else block.start + int(unwritten[0])
+            none += len(unwritten)
+            continue
+        rows, at = np.arange(len(unit)), index[block]
+        value = np.array(values).reshape(len(feeds), len(unit))[unit, rows]
+        run_time = np.array(durations).reshape(len(feeds), len(unit))[unit, rows]
+        timed = np.isfinite(run_time)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            run = np.where(timed, moves.length / np.where(timed, run_time, 1.0),
+                           value / np.array([feeds[k].scale for k in unit]))
+        out_unit[at], out_value[at], out_speed[at], out_duration[at] = unit, value, run / 1000.0, run_time
+    if none:
+        i = int(index[first_none])
         slowest = ", ".join(f"{u.text(u.low)} {u.name}" for u in feeds if not (u.time or u.angular))
-        raise EmitError(controller, f"feed move {i} (line {int(lines[i])}) at {moves.mm_s[none[0]]:.4g} mm/s is "
-                        f"slower than the controller takes (slowest {slowest}; {len(none)} such moves)",
-                        float(moves.mm_s[none[0]]))
-    rows = np.arange(len(index))
-    value = np.array(values).reshape(len(feeds), len(index))[unit, rows]
-    run_time = np.array(durations).reshape(len(feeds), len(index))[unit, rows]
-    timed = np.isfinite(run_time)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        run = np.where(timed, moves.length / np.where(timed, run_time, 1.0),
-                       value / np.array([feeds[k].scale for k in unit]))
-    out_unit[index], out_value[index], out_speed[index], out_duration[index] = unit, value, run / 1000.0, run_time
+        raise EmitError(controller, f"feed move {i} (line {int(lines[i])}) at {mm_s[first_none]:.4g} mm/s is "
+                        f"slower than the controller takes (slowest {slowest}; {none} such moves)",
+                        float(mm_s[first_none]))
     return WrittenSpeeds(out_unit, out_value, out_speed, out_duration)
 
 
@@ -1010,13 +1062,9 @@ class _FeedTiming:
     noise: float
 
 
-def _feed_timing(program, index: np.ndarray, controller: str, feeds: tuple[SpeedUnit, ...], chord, angle
-                 ) -> _FeedTiming:
-    """The timing of the feed moves ``index`` of ``program`` (see :func:`written_speeds`)."""
-    from robopp.timing import feed_duration
-    from robopp.timing._constraints import JOINT_LENGTH_SCALE
-    from robopp.timing._replay import tcp_chords_and_angles
-
+def _feed_speeds(program, index: np.ndarray, controller: str, feeds: tuple[SpeedUnit, ...]) -> np.ndarray:
+    """(m,) TCP speed [mm/s] of the feed moves ``index`` of ``program``, clamped into the first unit's
+    range (one :class:`ClampWarning` for them all); refused for a move without a positive speed."""
     speed = np.asarray(program.speed, dtype=float)
     lines = np.asarray(program.source_line)
     mm_s = speed[index] * 1000.0
@@ -1025,18 +1073,31 @@ def _feed_timing(program, index: np.ndarray, controller: str, feeds: tuple[Speed
         i = int(index[bad[0]])
         raise EmitError(controller, f"feed move {i} (line {int(lines[i])}) has no speed", float(speed[i]))
     top = feeds[0].high / feeds[0].scale
-    mm_s = clamp_speeds(mm_s, 0.0, top, "TCP speeds", "mm/s", lines[index])
-    true_chord, true_angle = tcp_chords_and_angles(program.T_user_tcp)
-    length = 1000.0 * true_chord[index] if chord is None else np.asarray(chord, dtype=float)[index]
-    turn = np.degrees(true_angle[index]) if angle is None else np.asarray(angle, dtype=float)[index]
+    return clamp_speeds(mm_s, 0.0, top, "TCP speeds", "mm/s", lines[index])
+
+
+def _feed_timing(program, index: np.ndarray, start: int, mm_s: np.ndarray, feeds: tuple[SpeedUnit, ...], chord,
+                 angle) -> _FeedTiming:
+    """The timing of the feed moves ``index`` of ``program`` (see :func:`written_speeds`), all ending at
+    points ``start``.. of it, at their speeds ``mm_s`` (:func:`_feed_speeds`); each move's numbers are
+    its own (its chord from the point before it)."""
+    from robopp.timing import feed_duration
+    from robopp.timing._constraints import JOINT_LENGTH_SCALE
+    from robopp.timing._replay import tcp_chords_and_angles
+
+    before = min(start, 1)                          # the point before the first of the block
+    moves = tcp_chords_and_angles(program.T_user_tcp[start - before:index[-1] + 1])
+    true_chord, true_angle = (a[index - start + before] for a in moves)
+    length = 1000.0 * true_chord if chord is None else np.asarray(chord, dtype=float)[index]
+    turn = np.degrees(true_angle) if angle is None else np.asarray(angle, dtype=float)[index]
     # the timed duration; a move timed by its travel also never faster than the timed speed over
     # the written chord (a move timed by the tool's rotation: its written chord is µm of rounding)
-    by_rotation = true_chord[index] < JOINT_LENGTH_SCALE * true_angle[index]
-    timed = feed_duration(true_chord[index], mm_s / 1000.0)
+    by_rotation = true_chord < JOINT_LENGTH_SCALE * true_angle
+    timed = feed_duration(true_chord, mm_s / 1000.0)
     duration = np.where(by_rotation, timed, np.maximum(timed, length / mm_s))
     # a move timed by its travel runs the written chord over the written time: its timed duration
     # scaled by the written chord over the true one is how long it takes at the timed speed
-    true_mm = 1000.0 * true_chord[index]
+    true_mm = 1000.0 * true_chord
     with np.errstate(divide="ignore", invalid="ignore"):
         at_timed_speed = np.where(by_rotation | (true_mm <= 0), duration,
                                   np.minimum(duration, timed * length / true_mm))
@@ -1151,8 +1212,32 @@ def _owner(file: Path, suffix: str, profile, parts: list[str]) -> tuple[str | No
     return owner_of(read)
 
 
-def write_program(files: dict[str, str], path: Path, profile, *, force: bool = False,
-                  durable: bool = True) -> list[Path]:
+def program_targets(files: dict[str, str], path: Path, profile) -> dict[Path, str]:
+    """The file each text of ``files`` goes to (:func:`write_program`: named as the controller names it,
+    in the folder of ``path``), main first: file -> text.
+
+    Raises
+    ------
+    EmitError
+        Two texts that would go to one file (a part over the main file).
+    """
+    from robopp.emit import emitter_for, get_emitter
+
+    path = Path(path)
+    emitter = get_emitter(path.suffix) if path.suffix else emitter_for(profile.controller)
+    targets: dict[Path, str] = {}
+    taken = set()
+    for name, text in files.items():
+        stem, dot, extension = name.partition(".")
+        target = path.parent / emitter.file_name(stem.upper(), extension if dot else None)
+        if target.name.upper() in taken:
+            raise EmitError(profile.controller, f"part {name} would overwrite {target}", str(target))
+        taken.add(target.name.upper())
+        targets[target] = text
+    return targets
+
+
+def write_program(files: dict[str, str], path: Path, profile, *, force: bool = False) -> list[Path]:
     """Write a rendered program: the main file where ``path`` says, the parts beside it.
 
     Every file is named as the controller names it (:meth:`Emitter.file_name`): the main
@@ -1177,9 +1262,6 @@ def write_program(files: dict[str, str], path: Path, profile, *, force: bool = F
         Gives the line end (``setting("newline")``).
     force : bool
         Overwrite files of other programs.
-    durable : bool
-        Sync each file to the disk before it is renamed into place (False: for a copy that only
-        this process reads back, :func:`robopp.verify.check_rendered`).
 
     Returns
     -------
@@ -1200,17 +1282,8 @@ def write_program(files: dict[str, str], path: Path, profile, *, force: bool = F
     newline = newline_of(profile)
     emitter = get_emitter(path.suffix) if path.suffix else emitter_for(profile.controller)
     names = list(files)
-    targets: dict[Path, str] = {}
-    companions, taken = set(), set()
-    for name in names:
-        stem, dot, extension = name.partition(".")
-        target = path.parent / emitter.file_name(stem.upper(), extension if dot else None)
-        if target.name.upper() in taken:
-            raise EmitError(profile.controller, f"part {name} would overwrite {target}", str(target))
-        taken.add(target.name.upper())
-        targets[target] = files[name]
-        if dot:
-            companions.add(target)
+    targets = program_targets(files, path, profile)
+    companions = {target for target, name in zip(targets, names) if "." in name}
     entries = _entries_by_name(path.parent)         # listed once: a program of many parts is not n² stats
     parts = [n for n in names[1:] if "." not in n]
     if not force:
@@ -1226,7 +1299,7 @@ def write_program(files: dict[str, str], path: Path, profile, *, force: bool = F
     # the controller would see both as one
     other_case = [existing for target in targets for existing in _same_name(target.parent, target.name, entries)
                   if existing.name != target.name]
-    write_files_atomic(targets, newline=newline, durable=durable)
+    write_files_atomic(targets, newline=newline)
     for existing in other_case:
         existing.unlink(missing_ok=True)
     return list(targets)

@@ -64,8 +64,8 @@ import numpy as np
 
 from robopp.emit._common import (NO_DATE, NUMBER, Columns, Emitter, ReadProgram, SpeedUnit, WrittenSpeeds,
                                  ascii_text, decimal_values, decimals, defined_rows, fixed, fixed_pattern,
-                                 int_setting, page_names, part_mark, position_table, program_names, rows_text,
-                                 run_pattern, run_table, scan_lines, si_speeds, speed_texts, split_points,
+                                 int_setting, moves_in_blocks, page_names, part_mark, position_table, program_names,
+                                 rows_text, run_pattern, run_table, scan_lines, si_speeds, speed_texts, split_points,
                                  within_pattern, written_speeds)
 from robopp.emit.config import (RCONF_READ_FIELDS, check_turn_boundaries, check_unflagged_axes, rconf_fields,
                                 rconf_from_joints, rconf_turn_boundaries, rconf_unflagged_axes)
@@ -135,16 +135,20 @@ def _written_poses(program, profile, cartesian: bool) -> tuple[np.ndarray, np.nd
     if cartesian:
         from robopp.robot.transforms import pose_from_xyzwpr, xyzwpr_from_pose
 
-        v = xyzwpr_from_pose(program.T_user_tcp)
-        chord, angle = tcp_chords_and_angles(
-            pose_from_xyzwpr(np.concatenate((np.round(v[:, :3], 3), np.round(v[:, 3:], 4)), axis=1)))
+        def moves(rows: slice):
+            v = xyzwpr_from_pose(program.T_user_tcp[rows])
+            return tcp_chords_and_angles(
+                pose_from_xyzwpr(np.concatenate((np.round(v[:, :3], 3), np.round(v[:, 3:], 4)), axis=1)))
     else:
         from robopp.robot.conventions import joints_from_pulses, pulses_from_joints
 
-        with warnings.catch_warnings():        # said once, by the position lines
-            warnings.simplefilter("ignore", UnverifiedValueWarning)
-            q = joints_from_pulses(profile, pulses_from_joints(profile, program.q))
-        chord, angle = tcp_moves(profile.kinematics, q, program.T_flange_tcp)
+        def moves(rows: slice):
+            with warnings.catch_warnings():        # said once, by the position lines
+                warnings.simplefilter("ignore", UnverifiedValueWarning)
+                q = joints_from_pulses(profile, pulses_from_joints(profile, program.q[rows]))
+            return tcp_moves(profile.kinematics, q, program.T_flange_tcp)
+
+    chord, angle = moves_in_blocks(program.n_points, moves)
     return 1000.0 * chord, np.degrees(angle)
 
 
@@ -221,16 +225,16 @@ def _position_lines(program, profile, index: range, cartesian: bool, user: int, 
 def _motion_lines(kind, speeds: WrittenSpeeds, units: tuple[SpeedUnit, ...], level: int):
     """The motion lines of the points of a range (positions numbered from 0 in it):
     ``MOVL C00000 V=250.0 PL=0`` (``VR=`` an angular speed) / ``MOVJ C00001 VJ=50.00 PL=0``,
-    formatted from whole arrays."""
-    feed = np.asarray(kind) == MotionKind.FEED
-    move = np.where(feed, "MOVL", "MOVJ").astype(object)
-    angular = np.isin(speeds.unit, [k for k, u in enumerate(units) if u.angular])
-    tag = np.where(~feed, "VJ", np.where(angular, "VR", "V")).astype(object)
-    value = speed_texts(speeds, units, RAPID_UNIT, feed)
+    formatted from the range's arrays (a job's texts at a time)."""
+    angular_units = [k for k, u in enumerate(units) if u.angular]
 
     def motions(index: range) -> list[str]:
         at = slice(index.start, index.stop)
-        return rows_text(f"%s C%05d %s=%s PL={level}", move[at], np.arange(len(index)), tag[at], value[at])
+        feed = np.asarray(kind[at]) == MotionKind.FEED
+        move = np.where(feed, "MOVL", "MOVJ").astype(object)
+        tag = np.where(~feed, "VJ", np.where(np.isin(speeds.unit[at], angular_units), "VR", "V")).astype(object)
+        value = speed_texts(speeds, units, RAPID_UNIT, feed, at)
+        return rows_text(f"%s C%05d %s=%s PL={level}", move, np.arange(len(index)), tag, value)
 
     return motions
 

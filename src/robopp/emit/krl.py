@@ -285,27 +285,27 @@ def _changes(want: np.ndarray, fmt: str, count: int) -> np.ndarray:
 def _motion_lines(kind, speeds: WrittenSpeeds, units: tuple[SpeedUnit, SpeedUnit], ori_default: str,
                   approximate: str):
     """The motion lines of the points of a range (positions numbered from 1 in it), formatted
-    from whole arrays: ``$VEL`` settings where they change within the program (from none), then
-    ``LIN XPk`` / ``PTP XPk``. A move in the orientation unit keeps ``$VEL.CP`` (the top speed
-    if none is set); one in the TCP unit sets ``$VEL.ORI1/2`` to ``ori_default``."""
+    from the range's arrays (a program's texts at a time): ``$VEL`` settings where they change
+    within the program (from none), then ``LIN XPk`` / ``PTP XPk``. A move in the orientation
+    unit keeps ``$VEL.CP`` (the top speed if none is set); one in the TCP unit sets
+    ``$VEL.ORI1/2`` to ``ori_default``."""
     cp_unit, ori_unit = units
-    feed = np.asarray(kind) == MotionKind.FEED
-    value = speed_texts(speeds, units, RAPID_UNIT, feed)
-    by_cp = feed & (speeds.unit == 0)
-    by_ori = feed & (speeds.unit == 1)
-    ori = np.where(by_cp, ori_default, np.where(by_ori, value, None))
-    cp = np.where(by_cp, value, None)
-    axis = np.where(feed, None, value)
-    move = np.where(feed, "LIN", "PTP").astype(object)
-    option = np.where(feed, approximate, "").astype(object)
 
     def motions(index: range) -> list[str]:
         at = slice(index.start, index.stop)
-        want_cp = cp[at].copy()
-        want_cp[by_ori[at] & (_carried(want_cp) == None)] = cp_unit.text(cp_unit.high)   # noqa: E711
-        pieces = [_changes(ori[at], "$VEL.ORI1=%s\n$VEL.ORI2=%s\n", 2), _changes(want_cp, "$VEL.CP=%s\n", 1),
-                  _changes(axis[at], "".join(f"$VEL_AXIS[{a}]=%s\n" for a in range(1, 7)), 6)]
-        return rows_text("%s%s%s%s XP%d%s", *pieces, move[at], np.arange(1, len(index) + 1), option[at])
+        feed = np.asarray(kind[at]) == MotionKind.FEED
+        value = speed_texts(speeds, units, RAPID_UNIT, feed, at)
+        by_cp = feed & (speeds.unit[at] == 0)
+        by_ori = feed & (speeds.unit[at] == 1)
+        ori = np.where(by_cp, ori_default, np.where(by_ori, value, None))
+        want_cp = np.where(by_cp, value, None)
+        axis = np.where(feed, None, value)
+        move = np.where(feed, "LIN", "PTP").astype(object)
+        option = np.where(feed, approximate, "").astype(object)
+        want_cp[by_ori & (_carried(want_cp) == None)] = cp_unit.text(cp_unit.high)   # noqa: E711
+        pieces = [_changes(ori, "$VEL.ORI1=%s\n$VEL.ORI2=%s\n", 2), _changes(want_cp, "$VEL.CP=%s\n", 1),
+                  _changes(axis, "".join(f"$VEL_AXIS[{a}]=%s\n" for a in range(1, 7)), 6)]
+        return rows_text("%s%s%s%s XP%d%s", *pieces, move, np.arange(1, len(index) + 1), option)
 
     return motions
 

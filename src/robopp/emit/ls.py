@@ -178,18 +178,18 @@ def _positions(program, profile, index: range, joints: bool, group: int, uframe:
 
 def _motion_lines(kind, speeds: WrittenSpeeds, units: tuple[SpeedUnit, ...], cnt: int):
     """The motion lines of the points of a range (positions numbered from 1 in it):
-    ``L P[2] 25mm/sec CNT100    ;`` / ``J P[1] 50% FINE    ;``, formatted from whole arrays."""
-    feed = np.asarray(kind) == MotionKind.FEED
-    move = np.where(feed, "L", "J").astype(object)
+    ``L P[2] 25mm/sec CNT100    ;`` / ``J P[1] 50% FINE    ;``, formatted from the range's arrays (a
+    program's texts at a time)."""
     unit_names = np.array([u.name for u in units] + [RAPID_UNIT.name], dtype=object)
-    unit_name = unit_names[np.where(feed, speeds.unit, len(units))]
-    termination = np.where(feed, f"CNT{cnt}", "FINE").astype(object)
-    value = speed_texts(speeds, units, RAPID_UNIT, feed)
 
     def motions(index: range) -> list[str]:
         at = slice(index.start, index.stop)
-        return rows_text("%s P[%d] %s%s %s    ;", move[at], np.arange(1, len(index) + 1), value[at],
-                         unit_name[at], termination[at])
+        feed = np.asarray(kind[at]) == MotionKind.FEED
+        move = np.where(feed, "L", "J").astype(object)
+        unit_name = unit_names[np.where(feed, speeds.unit[at], len(units))]
+        termination = np.where(feed, f"CNT{cnt}", "FINE").astype(object)
+        value = speed_texts(speeds, units, RAPID_UNIT, feed, at)
+        return rows_text("%s P[%d] %s%s %s    ;", move, np.arange(1, len(index) + 1), value, unit_name, termination)
 
     return motions
 
