@@ -6,8 +6,8 @@ small steps) with about 10k, 100k and 1M points and, for each, in fresh processe
 
 - ``robopp convert FILE --robot mh80 -o OUT.JBI`` end to end (wall time, peak RSS), with the
   stiffness objective and with a fixed γ;
-- the same conversion in process with each stage timed (imports, parse, poses, via points on
-  the rapids, timing, render + read back + check, the fixed-γ comparison, write);
+- the same conversion in process with each stage timed (imports, parse, the fixed-γ comparison,
+  poses, via points on the rapids, timing, render + read back + check, write);
 - a numpy-only read of the file (the GOTO numbers by ``np.loadtxt``, interpreter start
   included), the floor any reader of that file pays.
 
@@ -152,7 +152,7 @@ print(json.dumps({"stages": stages, "peaks": peaks, "points": toolpath.n_points,
 
 #: Rows of the stage table; "other" is the rest of the total: modules imported on first use
 #: (toppra, the emitters), the profile, the report.
-STAGE_ORDER = ("imports", "parse", "poses", "via points", "timing", "render + check", "fixed-γ comparison", "write",
+STAGE_ORDER = ("imports", "parse", "fixed-γ comparison", "poses", "via points", "timing", "render + check", "write",
                "other", "total")
 
 

@@ -218,8 +218,8 @@ def _plan(profile, toolpath: Toolpath, options: ConvertOptions, gamma_map: bool)
 
 #: The stages a conversion reports to its ``progress`` callback, in order (``placing the part``
 #: only with ``--frame auto``).
-STAGES = ("reading the toolpath", "placing the part", "choosing poses", "timing the motion",
-          "writing and checking the program", "comparing with a fixed γ")
+STAGES = ("reading the toolpath", "placing the part", "comparing with a fixed γ", "choosing poses",
+          "timing the motion", "writing and checking the program")
 
 
 def _no_progress(stage: str) -> None:
@@ -412,6 +412,10 @@ def convert_toolpath(toolpath: Toolpath, profile, *, name: str, suffix: str,
     if options.auto_frame:
         progress("placing the part")
         profile, placement = _auto_frame(profile, toolpath, options)
+    fixed = None
+    if compare_fixed:       # first, while the plan's arrays are not yet held (the peak memory of a long path)
+        progress("comparing with a fixed γ")
+        fixed = _fixed_stiffness(profile, cl_path, options)
     _log.info("%s: choosing poses for %d points (objective %s)", toolpath.source, toolpath.n_points,
               options.objective)
     with warnings.catch_warnings(record=True) as caught:
@@ -425,8 +429,6 @@ def convert_toolpath(toolpath: Toolpath, profile, *, name: str, suffix: str,
         files, program, cycle_time, check_rows = _checked_program(toolpath, selection, timing, profile, name=name,
                                                                   suffix=suffix, options=options, created=created)
     reissue_warnings(caught)
-    if compare_fixed:
-        progress("comparing with a fixed γ")
     step = np.linalg.norm(np.diff(toolpath.p, axis=0), axis=1)
     summary = selection_summary(selection, toolpath)
     report = {
@@ -440,7 +442,7 @@ def convert_toolpath(toolpath: Toolpath, profile, *, name: str, suffix: str,
         "cycle_time_s": float(cycle_time),
         "via_points": int(toolpath.n_points - n_cl),
         **summary,
-        **({"fixed_gamma": _fixed_comparison(profile, cl_path, options, summary)} if compare_fixed else {}),
+        **({"fixed_gamma": _fixed_comparison(options, fixed, summary)} if compare_fixed else {}),
         "frame": _xyzwpr(profile.T_base_workpiece),
         "tool": _xyzwpr(profile.T_flange_tcp),
         **({"placement": placement} if placement is not None else {}),
@@ -482,27 +484,32 @@ def placement_row(p) -> dict:
             "cycle_time_s": p.cycle_time}
 
 
-def _fixed_comparison(profile, cl: Toolpath, options: ConvertOptions, summary: dict) -> dict:
-    """Min/mean feed-direction stiffness [N/mm] over the feed points with γ fixed at ``options.gamma``
-    on the CL points ``cl`` (the same limits), to set beside the chosen objective's; ``refused``
-    says why when the fixed γ cannot run the path."""
+def _fixed_stiffness(profile, cl: Toolpath, options: ConvertOptions) -> dict | None:
+    """Min/mean feed-direction stiffness [N/mm] over the feed points (all points when there are none)
+    with γ fixed at ``options.gamma`` on the CL points ``cl`` (the same limits), as the report's
+    ``fixed_gamma`` fields; ``refused`` says why when the fixed γ cannot run the path. None for the
+    objective ``"fixed"``: its own plan is that."""
     from robopp.redundancy import fixed_gamma_stiffness
 
-    out = {"gamma_deg": math.degrees(options.gamma)}
     if options.objective == "fixed":
-        return {**out, "feed_stiffness_min_N_per_mm": summary["feed_stiffness_min_N_per_mm"],
-                "feed_stiffness_mean_N_per_mm": summary["feed_stiffness_mean_N_per_mm"]}
+        return None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             H = fixed_gamma_stiffness(profile, cl, gamma=options.gamma, stiff_dir=options.stiff_dir,
                                       limits=options.limits)
     except RobotppError as error:
-        return {**out, "feed_stiffness_min_N_per_mm": None, "feed_stiffness_mean_N_per_mm": None,
-                "refused": str(error)}
+        return {"feed_stiffness_min_N_per_mm": None, "feed_stiffness_mean_N_per_mm": None, "refused": str(error)}
     H = H[np.asarray(cl.kind) == MotionKind.FEED] if np.any(cl.kind == MotionKind.FEED) else H
-    return {**out, "feed_stiffness_min_N_per_mm": float(H.min() / 1e3),
-            "feed_stiffness_mean_N_per_mm": float(H.mean() / 1e3)}
+    return {"feed_stiffness_min_N_per_mm": float(H.min() / 1e3), "feed_stiffness_mean_N_per_mm": float(H.mean() / 1e3)}
+
+
+def _fixed_comparison(options: ConvertOptions, fixed: dict | None, summary: dict) -> dict:
+    """The report's ``fixed_gamma`` entry: γ [deg] and the fields of :func:`_fixed_stiffness`
+    (``fixed``), or with the objective ``"fixed"`` those of its own plan (``summary``)."""
+    if fixed is None:
+        fixed = {key: summary[key] for key in ("feed_stiffness_min_N_per_mm", "feed_stiffness_mean_N_per_mm")}
+    return {"gamma_deg": math.degrees(options.gamma), **fixed}
 
 
 def convert_source(text: str, profile, *, source: str, name: str, suffix: str,
