@@ -98,11 +98,25 @@ def test_quantisation_error_from_chunked_jacobians_is_that_of_one_jacobian_bit_f
 
 
 def _ordered_one_by_one(x: np.ndarray, p: np.ndarray, tol: float):
-    """The rule of :func:`robopp.checking.match.ordered_segments`, one program point at a time."""
+    """The rule of :func:`robopp.checking.match.ordered_segments`, one program point at a time: as
+    many program points within ``tol`` of a CL point as there are CL points, each of its own in
+    turn, the others between them, are the match; else the walk."""
     m, n = len(p), len(x)
     if m < 2 or n < m:
         return None
     xs, ps = x.tolist(), p.tolist()
+    near = [min(math.dist(a, b) for b in ps) <= tol for a in xs]
+    if sum(near) == m:
+        c, start = 0, np.empty(n, int)
+        for i in range(n):
+            if near[i] and math.dist(xs[i], ps[c]) <= tol:
+                start[i], c = max(c - 1, 0), c + 1
+            elif near[i] or not 0 < c < m:
+                break
+            else:
+                start[i] = c - 1
+        else:
+            return start, np.array(near)
     start, exact = np.empty(n, int), np.zeros(n, bool)
     c = 0
     for i in range(n):
@@ -165,6 +179,24 @@ def test_ordered_matching_is_found_as_a_whole_unless_cl_points_lie_closer_than_t
     assert bool(walks) == walked
     assert np.array_equal(got[0], expected[0]) and np.array_equal(got[1], expected[1])
     assert np.flatnonzero(~got[1]).tolist() == [50, 51, 302]          # the via points
+
+
+def test_cl_points_closer_together_than_the_written_rounding_each_have_their_program_point():
+    """CL points microns apart (a CAM file's near-duplicates) written as pulses, whose rounding is
+    tens of microns, with a rapid's via point elsewhere: the program point of the next CL point may
+    be nearer this CL point than this one's own, and the program is still matched in order."""
+    p = np.array([[0.0, 0.0, 0.0], [0.02, 0.0, 0.0], [0.02 + 3.4e-6, 0.0, 0.0], [0.02 + 6.8e-6, 0.0, 0.0],
+                  [0.05, 0.0, 0.0], [0.08, 0.0, 0.0]])
+    x = p + [[0, 0, 0], [0, 2e-5, 0], [0, 2e-6, 0], [0, -1e-5, 0], [0, 0, 0], [0, 0, 0]]
+    x = np.insert(x, 5, [0.065, 0.0, 0.0], axis=0)               # a via point between CL points 4 and 5
+    T = np.zeros((len(x), 4, 4))
+    T[:, :3, 3] = x
+    assert match_module._walk_in_order(x, p, ORDERED_MATCH_TOL) is None     # the nearer-next rule alone fails
+    got = match_module.ordered_segments(T, replace(_path(len(p)), p=p), ORDERED_MATCH_TOL)
+    assert got is not None
+    assert got[1].tolist() == [True, True, True, True, True, False, True]
+    assert got[0].tolist() == [0, 0, 1, 2, 3, 4, 4]
+    assert _ordered_one_by_one(x, p, ORDERED_MATCH_TOL) is not None
 
 
 def test_distances_at_the_tolerance_and_ties_are_decided_as_math_dist_decides_them():

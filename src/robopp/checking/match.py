@@ -222,9 +222,22 @@ def ordered_segments(T_user_tcp: np.ndarray, toolpath: Toolpath, tol: float):
         return None
     exact = np.isfinite(cKDTree(p).query(x, distance_upper_bound=tol)[0])
     pointer = np.cumsum(exact) - exact                  # the next CL point when the walk reaches each point
-    if pointer[-1] + exact[-1] == m and _walk_agrees(x, p, exact, pointer, tol):
+    if pointer[-1] + exact[-1] == m and (_walk_agrees(x, p, exact, pointer, tol)
+                                         or _each_in_turn(x, p, exact, pointer, tol)):
         return np.where(exact, np.maximum(pointer - 1, 0), pointer - 1), exact
     return _walk_in_order(x, p, tol)
+
+
+def _each_in_turn(x: np.ndarray, p: np.ndarray, exact: np.ndarray, pointer: np.ndarray, tol: float) -> bool:
+    """Whether the program points within ``tol`` of a CL point, as many as there are CL points, are
+    the CL points in turn (each within ``tol`` of its own) and the others lie between them: the match
+    when CL points lie closer together than the written positions' rounding (near-duplicates microns
+    apart written as pulses), where the walk's nearer-next rule can take a CL point's program point
+    for a via point."""
+    m = len(p)
+    if not (np.all(pointer[~exact] > 0) and np.all(pointer[~exact] < m)):
+        return False
+    return all(math.dist(a, b) <= tol for a, b in zip(x[exact].tolist(), p.tolist()))
 
 
 def _walk_in_order(x: np.ndarray, p: np.ndarray, tol: float):
