@@ -48,10 +48,13 @@ def test_generated_part_converts_and_checks(seed, tmp_path, cases):
 #: in one turn), LR Mate rapids whose joint move only stays on its line with the wrist turned
 #: over for a stretch around it (robopp.rapids; 586 also has segments split near the wrist
 #: singularity, which check matches to the CL points in order), a
-#: corner that turns the tool in place (951, timed by its rotation), and a --cartesian job whose
-#: U axis passes 180° (5526: written in pulses instead, with a warning).
+#: corner that turns the tool in place (951, timed by its rotation), a --cartesian job whose
+#: U axis passes 180° (5526: written in pulses instead, with a warning), CL points microns apart
+#: around a rapid with a via point (1485: check matched them in order only with the written
+#: rounding taken into account), and short moves planned with J4 near its speed limit whose pulses'
+#: rounding shortens them (1428, 1493: slowed there and rendered again, with a warning).
 REGRESSIONS = [(758, "r2000ic165f"), (418, "lrmate200ic"), (586, "lrmate200ic"), (146, "r2000ic165f"),
-               (951, "mh80"), (5526, "mh80")]
+               (951, "mh80"), (5526, "mh80"), (1485, "mh80"), (1428, "mh80"), (1493, "r2000ic165f")]
 
 
 @pytest.mark.parametrize("seed, robot", REGRESSIONS)

@@ -118,10 +118,12 @@ class ProgramCheckError(RobotppError):
         The program's name.
     failures : list of str
         One line per failing check: what, where, the first violations.
+    checks : tuple of str
+        The names of the failing checks (the table's ``check`` column).
     """
 
-    def __init__(self, program: str, failures: list[str]):
-        self.program, self.failures = program, list(failures)
+    def __init__(self, program: str, failures: list[str], checks: tuple[str, ...] = ()):
+        self.program, self.failures, self.checks = program, list(failures), tuple(checks)
         super().__init__(f"program {program} fails its own check, so it was not written: " + "; ".join(failures))
 
 

@@ -332,10 +332,21 @@ def program_emitter(profile, suffix: str):
     return emitter
 
 
+#: Times a program whose replay runs a joint over its speed limit is slowed there and rendered again
+#: (:func:`render_checked`), and how far below the limit a slowed move is aimed (its written speed
+#: is rounded).
+SPEED_REPAIRS, SPEED_REPAIR_MARGIN = 3, 0.005
+
+
 def render_checked(program: RobotProgram, profile, suffix: str, toolpath: Toolpath, options: ConvertOptions, *,
                    comments, created: datetime | None = None):
     """Render ``program``, read it back and check it against ``toolpath`` with ``options.limits``
     (:func:`robopp.verify.check_rendered`); the header's cycle time is the replay of what was written.
+
+    Where the check fails only because the controller would run a joint over its speed limit (a
+    short feed move planned near the limit whose written positions' rounding shortens it: it is
+    run at the planned TCP speed over a shorter chord), those moves are slowed by their excess
+    and the program is rendered again, with a warning (:data:`SPEED_REPAIRS` times at most).
 
     ``comments(cycle_time)`` gives the header comments for a cycle time [s]; ``options`` also
     gives ``cartesian``/``joints``/``max_points``. Returns ``(files, program, checked)``.
@@ -345,17 +356,57 @@ def render_checked(program: RobotProgram, profile, suffix: str, toolpath: Toolpa
     ProgramCheckError
         The rendered program fails its own check (it must not be written).
     """
+    from robopp.checking.report import JOINT_SPEED_CHECK
     from robopp.emit import recommented, render_unambiguous
+    from robopp.errors import ProgramCheckError
     from robopp.verify import check_rendered
 
     emitter = program_emitter(profile, suffix)
     render_options = {"max_points": options.max_points, "created": created, **emitter.render_options(options)}
-    files = render_unambiguous(emitter, program, profile, **render_options)
-    checked = check_rendered(files, suffix, profile, toolpath=toolpath, limits=options.limits)
+    planned = program.speed
+    for repair in range(SPEED_REPAIRS + 1):
+        files = render_unambiguous(emitter, program, profile, **render_options)
+        try:
+            checked = check_rendered(files, suffix, profile, toolpath=toolpath, limits=options.limits)
+            break
+        except ProgramCheckError as error:
+            slower = None if repair == SPEED_REPAIRS or set(error.checks) != {JOINT_SPEED_CHECK} else \
+                _slowed_where_joints_run_over(program, files, suffix, profile, options.limits)
+            if slower is None:
+                raise
+            program = slower
+    if program.speed is not planned:
+        _warn_slowed(program, planned)
     if f"{checked.cycle_time:.1f}" != f"{program.cycle_time:.1f}":
         program = replace(program, comments=comments(checked.cycle_time), cycle_time=checked.cycle_time)
         files = recommented(emitter, files, program, profile, **render_options)
     return files, program, checked
+
+
+def _slowed_where_joints_run_over(program: RobotProgram, files: dict[str, str], suffix: str, profile,
+                                  limits: Limits) -> RobotProgram | None:
+    """``program`` with each feed move whose replayed fastest joint (the rendered ``files``,
+    :func:`robopp.verify.replayed_joint_speed_ratio`) runs over ``limits.speed_ratio`` slowed by
+    that excess and :data:`SPEED_REPAIR_MARGIN`; None when no feed move does."""
+    from robopp.verify import replayed_joint_speed_ratio
+
+    ratio = replayed_joint_speed_ratio(files, suffix, profile)
+    over = (ratio > limits.speed_ratio) & (np.asarray(program.kind) == MotionKind.FEED)
+    if not over.any():
+        return None
+    speed = np.array(program.speed, dtype=float)
+    speed[over] *= limits.speed_ratio / (ratio[over] * (1.0 + SPEED_REPAIR_MARGIN))
+    return replace(program, speed=speed)
+
+
+def _warn_slowed(program: RobotProgram, planned: np.ndarray) -> None:
+    """The warning of :func:`render_checked`'s slowed moves: how many, by how much, the first's point and line."""
+    slowed = np.flatnonzero(program.speed < planned)
+    i = int(slowed[0])
+    most = float(np.max(1.0 - program.speed[slowed] / planned[slowed]))
+    warnings.warn(f"{len(slowed)} feed move(s) slowed by up to {100 * most:.1f} % (first: point {i}, line "
+                  f"{int(program.source_line[i])}): the written positions' rounding shortens them, and the "
+                  f"controller would run a joint over its speed limit at the planned speed", stacklevel=3)
 
 
 def _checked_program(toolpath: Toolpath, selection, timing, profile, *, name: str, suffix: str,

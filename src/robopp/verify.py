@@ -7,6 +7,7 @@ its files into place (:func:`check_rendered`).
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,7 +17,7 @@ from robopp.errors import ParseError
 from robopp.toolpath import Toolpath
 
 __all__ = ["ProgramMotion", "MotionBlock", "read_program_files", "program_reads", "motion_blocks",
-           "deviation_from_toolpath", "check_rendered"]
+           "deviation_from_toolpath", "check_rendered", "replayed_joint_speed_ratio"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -277,12 +278,41 @@ def check_rendered(files: dict[str, str], suffix: str, profile, *, toolpath: Too
     ProgramCheckError
         Any check violated: the program must not be written.
     """
-    import tempfile
-
     from robopp.checking import check_program_summary
-    from robopp.emit._common import newline_of, program_targets
     from robopp.errors import ProgramCheckError
     from robopp.limits import DEFAULT_LIMITS
+
+    with _written_to_temporary_files(files, suffix, profile) as main:
+        result = check_program_summary(main, profile, toolpath=toolpath,
+                                       limits=DEFAULT_LIMITS if limits is None else limits)
+    if not result.ok:
+        failing = [row for row in result.rows if not row.ok]
+        failures = [f"{row.check}: worst {'-' if row.worst is None else format(row.worst, '.4g')} against "
+                    f"{row.limit} at {row.where}"
+                    + (f" ({row.messages[0]})" if row.messages else "") for row in failing]
+        raise ProgramCheckError(next(iter(files)), failures, tuple(row.check for row in failing))
+    return result
+
+
+def replayed_joint_speed_ratio(files: dict[str, str], suffix: str, profile) -> np.ndarray:
+    """(n,) each move's fastest joint over its speed limit as the controller runs the rendered program
+    texts ``files`` (read back as :func:`check_rendered` reads them; :func:`robopp.checking.replay.replay_program`)."""
+    from robopp.checking.replay import replay_program
+
+    with _written_to_temporary_files(files, suffix, profile) as main:
+        motion = read_program_files(main, profile)
+    moving = [read for read in motion.reads if read.n_points]
+    return replay_program(profile, motion.q, motion.kind, moving, motion.tcp_moves).speed_ratio
+
+
+@contextmanager
+def _written_to_temporary_files(files: dict[str, str], suffix: str, profile):
+    """The main file of the program texts ``files`` written into a private temporary folder with the
+    profile's line ends, one file at a time (the names and bytes :func:`robopp.emit.write_program`
+    would write); the folder goes when the block ends."""
+    import tempfile
+
+    from robopp.emit._common import newline_of, program_targets
 
     name = next(iter(files))
     newline = newline_of(profile)
@@ -290,12 +320,4 @@ def check_rendered(files: dict[str, str], suffix: str, profile, *, toolpath: Too
         targets = program_targets(files, Path(folder) / f"{name}.{suffix.lstrip('.')}", profile)
         for target, text in targets.items():     # encoded one at a time: not a second copy of the program
             target.write_bytes((text.replace("\n", newline) if newline != "\n" else text).encode("ascii"))
-        main = next(iter(targets))
-        result = check_program_summary(main, profile, toolpath=toolpath,
-                                       limits=DEFAULT_LIMITS if limits is None else limits)
-    if not result.ok:
-        failures = [f"{row.check}: worst {'-' if row.worst is None else format(row.worst, '.4g')} against "
-                    f"{row.limit} at {row.where}"
-                    + (f" ({row.messages[0]})" if row.messages else "") for row in result.rows if not row.ok]
-        raise ProgramCheckError(name, failures)
-    return result
+        yield next(iter(targets))

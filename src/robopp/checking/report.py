@@ -405,6 +405,10 @@ class StepRow:
                         tuple(self.worst.messages))
 
 
+#: The name of the check row of the joints' replayed speeds over their limits.
+JOINT_SPEED_CHECK = "joint speed / limit"
+
+
 class SpeedRows:
     """Joint speed over its limit and TCP speed [mm/s] of the replayed program
     (:class:`robopp.checking.replay.ReplayedSpeeds`)."""
@@ -428,7 +432,7 @@ class SpeedRows:
     def rows(self, where) -> list[CheckRow]:
         at, ratio, joint = self.joint.kept or (None, None, None)
         joint_row = CheckRow(
-            "joint speed / limit", None if at is None else float(ratio), f"<= {self.limits.speed_ratio:g}",
+            JOINT_SPEED_CHECK, None if at is None else float(ratio), f"<= {self.limits.speed_ratio:g}",
             at, "" if at is None else f"{where(at)} J{joint + 1}", self.joint.count, tuple(self.joint.messages))
         at, speed = self.tcp.kept if self.linear else (None, None)
         tcp_row = CheckRow(
