@@ -22,13 +22,11 @@ def test_writes_with_newline_and_usual_permissions(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["A.JBI"]
 
 
-def test_files_are_synced_to_the_disk_unless_only_this_process_reads_them(tmp_path, monkeypatch):
+def test_files_are_synced_to_the_disk_before_they_are_renamed_into_place(tmp_path, monkeypatch):
     synced = []
     monkeypatch.setattr(os, "fsync", synced.append)
     files = {tmp_path / "A.JBI": "a\n", tmp_path / "B.JBI": "b\n"}
     write_files_atomic(files)
-    assert len(synced) == 2
-    write_files_atomic(files, durable=False)
     assert len(synced) == 2 and (tmp_path / "B.JBI").read_text() == "b\n"
 
 

@@ -67,25 +67,23 @@ def _remove_orphans(folder: Path, names: set[str]) -> None:
             pass
 
 
-def write_files_atomic(files: dict[Path, str], *, newline: str = "\n", encoding: str = "ascii",
-                       durable: bool = True) -> None:
+def write_files_atomic(files: dict[Path, str], *, newline: str = "\n", encoding: str = "ascii") -> None:
     """Write several text files so that either all of them appear or none does.
 
     ``newline`` replaces every ``"\\n"``; a text that does not encode fails before any file
-    is touched. See :func:`write_bytes_atomic` for the order of the renames and ``durable``.
+    is touched. See :func:`write_bytes_atomic` for the order of the renames.
     """
     write_bytes_atomic({Path(path): (text.replace("\n", newline) if newline != "\n" else text).encode(encoding)
-                        for path, text in files.items()}, durable=durable)
+                        for path, text in files.items()})
 
 
-def write_bytes_atomic(files: dict[Path, bytes], *, durable: bool = True) -> None:
+def write_bytes_atomic(files: dict[Path, bytes]) -> None:
     """Write several files so that either all of them appear or none does.
 
-    Each is written to a temporary file beside its target; only when all are written and
-    flushed (and, ``durable``, synced to the disk: False for files that only this process reads
-    back) are they renamed into place, the first file last: a main program (given first) never
-    appears before the parts it calls. Temporaries that a killed earlier run left beside a target
-    are removed first.
+    Each is written to a temporary file beside its target; only when all are written, flushed
+    and synced to the disk are they renamed into place, the first file last: a main program
+    (given first) never appears before the parts it calls. Temporaries that a killed earlier run
+    left beside a target are removed first.
     """
     temporaries: list[tuple[str, Path]] = []
     folders: dict[Path, set[str]] = {}
@@ -103,8 +101,7 @@ def write_bytes_atomic(files: dict[Path, bytes], *, durable: bool = True) -> Non
             with os.fdopen(fd, "wb") as handle:
                 handle.write(data)
                 handle.flush()
-                if durable:
-                    os.fsync(handle.fileno())
+                os.fsync(handle.fileno())
         for tmp, path in reversed(temporaries):
             os.replace(tmp, path)
         temporaries.clear()
