@@ -26,7 +26,7 @@ import numpy as np
 
 from robopp.errors import DataError, IgnoredRecordWarning
 
-__all__ = ["write_text_atomic", "write_files_atomic", "write_bytes_atomic", "save_figure", "Table", "read_table",
+__all__ = ["write_text_atomic", "write_files_atomic", "encoded", "write_bytes_atomic", "save_figure", "Table", "read_table",
            "read_data_text"]
 
 _UMASK = os.umask(0o022)
@@ -73,8 +73,12 @@ def write_files_atomic(files: dict[Path, str], *, newline: str = "\n", encoding:
     ``newline`` replaces every ``"\\n"``; a text that does not encode fails before any file
     is touched. See :func:`write_bytes_atomic` for the order of the renames.
     """
-    write_bytes_atomic({Path(path): (text.replace("\n", newline) if newline != "\n" else text).encode(encoding)
-                        for path, text in files.items()})
+    write_bytes_atomic({Path(path): encoded(text, newline=newline, encoding=encoding) for path, text in files.items()})
+
+
+def encoded(text: str, *, newline: str = "\n", encoding: str = "ascii") -> bytes:
+    """The bytes of ``text`` as a file holds them: every ``"\\n"`` replaced by ``newline``."""
+    return (text.replace("\n", newline) if newline != "\n" else text).encode(encoding)
 
 
 def write_bytes_atomic(files: dict[Path, bytes]) -> None:

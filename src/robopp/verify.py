@@ -313,11 +313,12 @@ def _written_to_temporary_files(files: dict[str, str], suffix: str, profile):
     import tempfile
 
     from robopp.emit._common import newline_of, program_targets
+    from robopp.fileio import encoded
 
     name = next(iter(files))
     newline = newline_of(profile)
     with tempfile.TemporaryDirectory(prefix="robopp-check-") as folder:
         targets = program_targets(files, Path(folder) / f"{name}.{suffix.lstrip('.')}", profile)
         for target, text in targets.items():     # encoded one at a time: not a second copy of the program
-            target.write_bytes((text.replace("\n", newline) if newline != "\n" else text).encode("ascii"))
+            target.write_bytes(encoded(text, newline=newline))
         yield next(iter(targets))

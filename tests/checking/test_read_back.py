@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robopp.checking.report import reading_notes
+from robopp.checking.report import ReadingNotes
 from robopp.emit import render_jbi, write_program
 from robopp.emit._common import ReadProgram
 from robopp.errors import ParseError
@@ -14,7 +14,7 @@ from robopp.program import RobotProgram
 from robopp.robot.cell import tcp_poses
 from robopp.robot.profile import load_profile
 from robopp.robot.transforms import invert_transform
-from robopp.verify import ProgramMotion, read_program_files
+from robopp.verify import read_program_files
 
 pytestmark = pytest.mark.filterwarnings("ignore::robopp.errors.UnverifiedValueWarning")
 
@@ -58,8 +58,10 @@ def test_reading_notes_count_the_position_kinds_and_name_the_frames_and_tools_of
     profile = load_profile("mh80")
     reads = (_read(["pulse", "cartesian", "cartesian", "pulse"], frames=[-1, 2, 1, 3], tools=[0, 1, 1, 0]),
              _read(["cartesian", "joint"], frames=[-1, 5], tools=[2, 2]))
-    motion = ProgramMotion(reads, (), np.zeros((6, 6)), np.zeros((6, 4, 4)), np.zeros(6, np.int8))
-    notes = reading_notes(profile, motion)
+    tally = ReadingNotes()
+    for read in reads:
+        tally.add(read)
+    notes = tally.notes(profile)
     assert "mixed positions: 3 cartesian, 1 joint, 2 pulse" in notes
     # user frames of the Cartesian positions only (3 and 5 belong to pulse and joint positions)
     assert "positions in robot frame, user frame 1, user frame 2, tool 0, tool 1, tool 2" in notes

@@ -24,7 +24,7 @@ from robopp.toolpath import MotionKind, Toolpath
 
 __all__ = ["CheckRow", "CheckResult", "CheckSummary", "MAX_LISTED", "Locator", "Worst", "DeviationRows", "MarginRows",
            "SingularityRows", "StepRow", "SpeedRows", "FeedRow", "SweepRows", "controller_rows", "MarginNotes",
-           "ReadingNotes", "reading_notes"]
+           "ReadingNotes"]
 
 #: Largest number of individual violations listed per check in a report.
 MAX_LISTED = 50
@@ -630,14 +630,6 @@ class ReadingNotes:
         if emitter.reading_notes is not None:
             notes += emitter.reading_notes(profile, tuple(self.headers))
         return notes
-
-
-def reading_notes(profile, motion) -> list[str]:
-    """:class:`ReadingNotes` of the files of ``motion`` (:class:`robopp.verify.ProgramMotion`)."""
-    tally = ReadingNotes()
-    for read in motion.reads:
-        tally.add(read)
-    return tally.notes(profile)
 
 
 def _frames_note(profile, emitter, frames: list[int], tools: list[int]) -> str | None:
