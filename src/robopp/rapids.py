@@ -229,7 +229,7 @@ def _refusal(profile, toolpath, selection, i, limits) -> str:
 
 def _insert(profile, toolpath: Toolpath, selection, inserts: dict):
     """Toolpath and PoseSelection with the via joint values ``inserts`` {point: (k, 6)} before their points."""
-    from robopp.redundancy import tcp_rotation
+    from robopp.redundancy.problem import TcpPoses, tcp_rotation
 
     n = toolpath.n_points
     count = np.zeros(n, int)
@@ -247,20 +247,25 @@ def _insert(profile, toolpath: Toolpath, selection, inserts: dict):
     # via poses: their position and axis on the segment, from the forward kinematics of their joints
     from robopp.robot.cell import tcp_poses
 
-    T_user_tcp = selection.T_user_tcp[order]
-    T_user_tcp[is_via] = np.linalg.inv(profile.T_base_workpiece) @ tcp_poses(profile.kinematics, via_q,
-                                                                             profile.T_flange_tcp)
-    p = T_user_tcp[:, :3, 3].copy()
-    axis = -T_user_tcp[:, :3, 2]
-    p[~is_via], axis[~is_via] = toolpath.p, toolpath.axis
+    T_via = np.linalg.inv(profile.T_base_workpiece) @ tcp_poses(profile.kinematics, via_q, profile.T_flange_tcp)
+    p, axis = toolpath.p[order], toolpath.axis[order]
+    p[is_via], axis[is_via] = T_via[:, :3, 3], -T_via[:, :3, 2]
+    poses = selection.T_user_tcp
+    given = np.zeros(len(order), bool)
+    given[new_index[poses.given_rows]] = True          # rows given before keep their poses
+    given |= is_via
+    T_given = np.empty((int(given.sum()), 4, 4))
+    T_given[is_via[given]] = T_via
+    T_given[~is_via[given]] = poses.given
+    T_user_tcp = TcpPoses(p, axis, poses.gamma[order], np.flatnonzero(given), T_given)
     kind = toolpath.kind[order]
     kind[is_via] = MotionKind.RAPID
     new_tp = Toolpath(p=p, axis=axis, kind=kind, feed=np.where(is_via, np.nan, toolpath.feed[order]),
                       source_line=toolpath.source_line[order], operation=toolpath.operation[order],
                       operations=toolpath.operations, source=toolpath.source)
     # γ of a via: the angle of its TCP x axis from the γ = 0 reference about its z axis
-    R0 = tcp_rotation(T_user_tcp[is_via, :3, 2])
-    x = T_user_tcp[is_via, :3, 0]
+    R0 = tcp_rotation(T_via[:, :3, 2])
+    x = T_via[:, :3, 0]
     gamma = selection.gamma[order]
     gamma[is_via] = np.arctan2(np.einsum("ni,ni->n", x, R0[:, :, 1]), np.einsum("ni,ni->n", x, R0[:, :, 0]))
     H = selection.H[order]

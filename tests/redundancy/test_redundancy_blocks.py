@@ -61,7 +61,7 @@ def _in_blocks(monkeypatch, compute):
 
 
 def _selection_arrays(sel):
-    return [sel.q, sel.gamma, sel.branch, sel.H, sel.T_user_tcp, sel.feed_dir, sel.rapid_deviation, sel.map_index,
+    return [sel.q, sel.gamma, sel.branch, sel.H, np.asarray(sel.T_user_tcp), sel.feed_dir, sel.rapid_deviation, sel.map_index,
             sel.map_H, sel.warnings]
 
 
@@ -123,6 +123,25 @@ def test_margin_incursions_in_blocks_are_those_of_the_whole_path(monkeypatch, ch
 
     _in_blocks(monkeypatch, incursions)
     assert all(len(info["points"]) for info in found.values()), "every margin has points inside"
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_closest_over_blocks_is_where_argmin_of_the_whole_array_finds_it(seed):
+    """Equal values and NaN split across blocks: the first of the smallest, the first NaN."""
+    from robopp.redundancy.messages import _Inside
+
+    rng = np.random.default_rng(seed)
+    value = rng.choice([0.1, 0.2, 0.3, 0.5], size=int(rng.integers(1, 60)))
+    if seed % 2:
+        value[rng.integers(0, len(value), 2)] = np.nan
+    cuts = np.unique(np.concatenate([[0], rng.integers(0, len(value), 4), [len(value)]]))
+    inside = _Inside(0.25)
+    for start, stop in zip(cuts[:-1], cuts[1:]):
+        inside.add(int(start), value[start:stop])
+    found = inside.found()
+    assert found["at"] == int(np.argmin(value))
+    assert np.array_equal(found["closest"], value[np.argmin(value)], equal_nan=True)
+    assert np.array_equal(found["points"], np.flatnonzero(value < 0.25))
 
 
 def test_feed_directions_of_repeated_points_in_blocks_are_their_neighbours(monkeypatch, part):

@@ -101,23 +101,21 @@ def margin_incursions(kinematics, q_min, q_max, q: np.ndarray, limits: Limits = 
     """
     q = np.asarray(q, float).reshape(-1, 6)
     q_min, q_max = np.asarray(q_min, float), np.asarray(q_max, float)
-    nearest = np.empty(len(q))                      # distance [rad] of the nearest joint from its limit
-    nearest_joint = np.empty(len(q), dtype=np.intp)
-    wrist, elbow = np.empty(len(q)), np.empty(len(q))
-    for rows in point_blocks(len(q)):               # the (n, 6) distances a block at a time
-        dist = np.minimum(q[rows] - q_min, q_max - q[rows])
-        nearest[rows], nearest_joint[rows] = dist.min(axis=1), np.argmin(dist, axis=1)
-        wrist[rows] = _from_singular(wrist_singularity_measure(kinematics, q[rows]))
-        elbow[rows] = _from_singular(elbow_singularity_measure(kinematics, q[rows]))
-    return _incursions(nearest, nearest_joint, wrist, elbow, limits)
+
+    def blocks():                                   # the (n, 6) distances a block at a time
+        for rows in point_blocks(len(q)):
+            yield (rows.start, np.minimum(q[rows] - q_min, q_max - q[rows]),
+                   _from_singular(wrist_singularity_measure(kinematics, q[rows])),
+                   _from_singular(elbow_singularity_measure(kinematics, q[rows])))
+
+    return _incursions(blocks(), limits)
 
 
 def incursions_of_measures(dist: np.ndarray, wrist_measure, elbow_measure, limits: Limits = DEFAULT_LIMITS) -> dict:
     """:func:`margin_incursions` from what a caller already has of the poses: each joint's distance
     from its nearer limit (n, 6) [rad] and the wrist and elbow singularity measures (n,) (0
     singular, 1 far; :mod:`robopp.robot.kinematics`)."""
-    return _incursions(dist.min(axis=1), np.argmin(dist, axis=1), _from_singular(wrist_measure),
-                       _from_singular(elbow_measure), limits)
+    return _incursions([(0, dist, _from_singular(wrist_measure), _from_singular(elbow_measure))], limits)
 
 
 def _from_singular(measure) -> np.ndarray:
@@ -125,18 +123,41 @@ def _from_singular(measure) -> np.ndarray:
     return np.arcsin(np.minimum(measure, 1.0)).reshape(-1)
 
 
-def _incursions(nearest: np.ndarray, nearest_joint: np.ndarray, wrist: np.ndarray, elbow: np.ndarray,
-                limits: Limits) -> dict:
-    """:func:`margin_incursions` from the distance [rad] (n,) of each pose's nearest joint from its
-    limit, that joint's index (n,), and the wrist and elbow angles from singular [rad] (n,)."""
-    out = {}
-    for name, value, margin in (("joint", nearest, limits.joint_margin),
-                                ("wrist", wrist, limits.wrist_margin), ("elbow", elbow, limits.elbow_margin)):
-        inside = np.flatnonzero(value < margin)
-        at = int(np.argmin(value)) if len(value) else None
-        out[name] = {"points": inside, "closest": float(value[at]) if at is not None else math.inf, "at": at,
-                     "margin": margin}
-    out["joint"]["joints"] = nearest_joint[out["joint"]["points"]] + 1
+class _Inside:
+    """Where a measure passes inside its margin, over blocks of points in order: the points, and the
+    smallest value and its point where ``np.argmin`` of the whole array finds it (the first of equal
+    values, the first NaN)."""
+
+    def __init__(self, margin: float):
+        self.margin, self.points, self.closest, self.at = margin, [], math.inf, None
+
+    def add(self, start: int, value: np.ndarray) -> np.ndarray:
+        """The values (k,) of points ``start`` ... ``start + k - 1``; returns those inside (indices)."""
+        inside = start + np.flatnonzero(value < self.margin)
+        self.points.append(inside)
+        if len(value):
+            i = int(np.argmin(value))
+            if self.at is None or (not math.isnan(self.closest) and (math.isnan(value[i]) or value[i] < self.closest)):
+                self.closest, self.at = float(value[i]), start + i
+        return inside
+
+    def found(self) -> dict:
+        return {"points": np.concatenate(self.points) if self.points else np.zeros(0, dtype=np.intp),
+                "closest": self.closest, "at": self.at, "margin": self.margin}
+
+
+def _incursions(blocks, limits: Limits) -> dict:
+    """:func:`margin_incursions` from blocks of points in order: (first point, each joint's distance
+    [rad] (k, 6) from its nearer limit, wrist and elbow angles from singular [rad] (k,))."""
+    joint, wrist, elbow = _Inside(limits.joint_margin), _Inside(limits.wrist_margin), _Inside(limits.elbow_margin)
+    joints = []
+    for start, dist, wrist_angle, elbow_angle in blocks:
+        inside = joint.add(start, dist.min(axis=1))
+        joints.append(np.argmin(dist, axis=1)[inside - start] + 1)
+        wrist.add(start, wrist_angle)
+        elbow.add(start, elbow_angle)
+    out = {"joint": joint.found(), "wrist": wrist.found(), "elbow": elbow.found()}
+    out["joint"]["joints"] = np.concatenate(joints) if joints else np.zeros(0, dtype=np.intp)
     return out
 
 

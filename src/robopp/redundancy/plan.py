@@ -15,11 +15,10 @@ from robopp.limits import DEFAULT_LIMITS, Limits
 from robopp.redundancy.dp import _MAX_SHIFT, _STIFFNESS, ROTATION_COST, SMOOTHNESS, _sample_points, _solve_run
 from robopp.redundancy.messages import (_death_reason, _fine_error, _fixed_text, _flat_warning, _listing,
                                         _margin_warnings, _operation_name, _reason, _reconfiguration, _swing_warnings)
-from robopp.redundancy.problem import (_evaluate, _make_problem, _moves, _rapid_excess, _stiffness_index,
-                                       feed_directions, tcp_rotation)
+from robopp.redundancy.problem import (TcpPoses, _evaluate, _make_problem, _moves, _rapid_excess,
+                                       _stiffness_index, feed_directions)
 from robopp.redundancy.repair import _fewer_turns, _fine_repaired
 from robopp.redundancy.turns import _fine
-from robopp.robot.cell import point_blocks
 from robopp.robot.kinematics import wrap_angle
 from robopp.toolpath import MotionKind, Toolpath
 
@@ -48,8 +47,9 @@ class PoseSelection:
         only where the path ahead is infeasible on it.
     H : ndarray, shape (n,)
         Feed-direction stiffness 1 / ||C_xx r̂|| [N/m] at the chosen poses.
-    T_user_tcp : ndarray, shape (n, 4, 4)
-        TCP poses in the workpiece frame [m] (in the base frame: :attr:`T_base_tcp`).
+    T_user_tcp : TcpPoses, shape (n, 4, 4)
+        TCP poses in the workpiece frame [m] (in the base frame: :attr:`T_base_tcp`), indexed like
+        an array and made a block of rows at a time (:class:`robopp.redundancy.problem.TcpPoses`).
     T_base_workpiece : ndarray, shape (4, 4)
         The workpiece frame in the base frame [m] the poses were chosen in.
     feed_dir : ndarray, shape (n, 3)
@@ -321,7 +321,7 @@ def _select_poses(profile, toolpath: Toolpath, *, objective, gamma, stiff_dir, l
                     want_map=gamma_map, gamma_step=max_gamma_step if stiff else None,
                     max_shift=_OPEN_SHIFT if max_gamma_step is None and stiff else _MAX_SHIFT,
                     sample_dirs=prob.r if stiff and max_gamma_step != math.inf else None)
-    return _selection(profile, toolpath, prob, z_user, plan, feed, grid, objective, gamma_map)
+    return _selection(profile, toolpath, prob, plan, feed, grid, objective, gamma_map)
 
 
 def _plan_fixed(prob, toolpath, plan: _Plan, grid, gamma_points, sample_spacing, sample_angle, gamma_map, *,
@@ -434,7 +434,7 @@ def _plan_stretch(prob, toolpath, z_user, moves, k, K, spacing, angle, q_prev, *
     return res, chosen, qm, failure, swings
 
 
-def _selection(profile, toolpath, prob, z_user, plan: _Plan, feed, grid, objective, gamma_map) -> PoseSelection:
+def _selection(profile, toolpath, prob, plan: _Plan, feed, grid, objective, gamma_map) -> PoseSelection:
     """The :class:`PoseSelection` of a finished plan: H at its poses, the rapids' deviations and the
     warnings for flat runs and margins."""
     n, q, warns = toolpath.n_points, plan.q, plan.warnings
@@ -448,13 +448,10 @@ def _selection(profile, toolpath, prob, z_user, plan: _Plan, feed, grid, objecti
     if len(ends):
         rapid_dev[ends] = _rapid_excess(prob, ends, q[ends - 1], q[ends] - q[ends - 1])[1]
     warns += _margin_warnings(prob, toolpath, q)
-    T_ut = np.zeros((n, 4, 4))
-    for rows in point_blocks(n):
-        T_ut[rows, :3, :3] = tcp_rotation(z_user[rows], plan.gamma[rows])
-    T_ut[:, :3, 3], T_ut[:, 3, 3] = toolpath.p, 1.0
     have_map = gamma_map and len(plan.map_idx) > 0
     return PoseSelection(
-        q=q, gamma=wrap_angle(plan.gamma), branch=prob.branches[plan.bpos], H=H, T_user_tcp=T_ut,
+        q=q, gamma=wrap_angle(plan.gamma), branch=prob.branches[plan.bpos], H=H,
+        T_user_tcp=TcpPoses(toolpath.p, toolpath.axis, plan.gamma),
         T_base_workpiece=profile.T_base_workpiece, feed_dir=feed, objective=objective, warnings=warns,
         limits=prob.limits, rapid_deviation=rapid_dev,
         map_index=np.concatenate(plan.map_idx) if have_map else np.zeros(0, dtype=int),

@@ -59,6 +59,69 @@ def tcp_rotation(z, gamma=0.0) -> np.ndarray:
     return np.stack([c * x0 + s * y0, -s * x0 + c * y0, z], axis=-1)
 
 
+def tcp_z_axes(axis) -> np.ndarray:
+    """Unit TCP z axes (k, 3), workpiece frame, of CL tool axes ``axis`` (k, 3): ``-axis`` normalised
+    (row by row: a block of rows has the numbers of the whole stack)."""
+    z = -np.asarray(axis, dtype=float)
+    return z / np.linalg.norm(z, axis=1, keepdims=True)
+
+
+class TcpPoses:
+    """TCP poses in the workpiece frame, shape (n, 4, 4) [m], made a block of rows at a time when
+    indexed (``poses[rows]``, ``poses[i, :3, 3]``): the rotation :func:`tcp_rotation` of the z axes
+    :func:`tcp_z_axes` of ``axis`` (n, 3) and γ ``gamma`` (n,) [rad], the translation ``p`` (n, 3)
+    [m]; the rows ``given_rows`` (sorted) are the poses ``given`` (k, 4, 4) instead (via points: from
+    their joints). It holds its arrays (a toolpath's and a plan's), not the poses' 128 bytes a point;
+    ``np.asarray(poses)`` makes them all. Each row's numbers are its own, so a block has those of the
+    whole stack."""
+
+    __slots__ = ("p", "axis", "gamma", "given_rows", "given")
+    ndim = 3
+    dtype = np.dtype(float)
+
+    def __init__(self, p: np.ndarray, axis: np.ndarray, gamma: np.ndarray, given_rows=None, given=None):
+        self.p, self.axis, self.gamma = p, axis, gamma
+        self.given_rows = np.zeros(0, dtype=int) if given_rows is None else np.asarray(given_rows, dtype=int)
+        self.given = np.zeros((0, 4, 4)) if given is None else np.asarray(given, dtype=float)
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return (len(self.p), 4, 4)
+
+    def __len__(self) -> int:
+        return len(self.p)
+
+    def __getitem__(self, key) -> np.ndarray:
+        rows, rest = (key[0], key[1:]) if isinstance(key, tuple) else (key, ())
+        if rows is Ellipsis:
+            return self._rows(slice(None))[key]
+        if isinstance(rows, (int, np.integer)):
+            return self._rows(np.array([rows]))[(0, *rest)]
+        return self._rows(rows)[(slice(None), *rest)]
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        T = self._rows(slice(None))
+        return T if dtype is None else T.astype(dtype, copy=False)
+
+    def _rows(self, index) -> np.ndarray:
+        """The poses (k, 4, 4) of the rows ``index`` (a slice, an int array or a bool mask)."""
+        p = self.p[index]
+        T = np.zeros((len(p), 4, 4))
+        T[:, :3, :3] = tcp_rotation(tcp_z_axes(self.axis[index]), self.gamma[index])
+        T[:, :3, 3], T[:, 3, 3] = p, 1.0
+        if len(self.given_rows):
+            n = len(self.p)
+            if isinstance(index, slice):
+                at = np.arange(*index.indices(n))
+            else:
+                index = np.asarray(index)
+                at = np.flatnonzero(index) if index.dtype == bool else index % n
+            pos = np.minimum(np.searchsorted(self.given_rows, at), len(self.given_rows) - 1)
+            hit = self.given_rows[pos] == at
+            T[hit] = self.given[pos[hit]]
+        return T
+
+
 
 def _moves(kind: np.ndarray) -> list[tuple[int, int]]:
     """[start, stop) ranges of points between rapids (a rapid's end point starts a move)."""
@@ -147,8 +210,7 @@ def _make_problem(profile, toolpath: Toolpath, feed: np.ndarray, lim: Limits, br
     axis, n = np.asarray(toolpath.axis, dtype=float), toolpath.n_points
     z_user = np.empty((n, 3))
     for rows in point_blocks(n):
-        z = -axis[rows]
-        z_user[rows] = z / np.linalg.norm(z, axis=1, keepdims=True)
+        z_user[rows] = tcp_z_axes(axis[rows])
     p = toolpath.p @ R_bw.T             # one product for the whole path: BLAS may take another kernel for a block
     p += p_bw
     q_min, q_max = np.asarray(profile.q_min, float), np.asarray(profile.q_max, float)
