@@ -268,7 +268,7 @@ def convert_job(job: BatchJob, cell: Cell | None = None) -> FileResult:
     With ``job.plot_format`` the γ map is drawn here too (:func:`robopp.redundancy.plot_gamma_map`)
     and returned as image bytes, as the worker may be on another machine.
     """
-    from robopp.pipeline import convert_source, input_date
+    from robopp.pipeline import convert_toolpath, input_date, read_source
 
     item = job.item
     started = time.perf_counter()
@@ -277,10 +277,11 @@ def convert_job(job: BatchJob, cell: Cell | None = None) -> FileResult:
         warnings.simplefilter("always")
         try:
             profile = _cell_profile(cell)
-            text = item.source.read_text(encoding="latin-1")
-            _, result = convert_source(text, profile, source=str(item.source), name=item.name, suffix=job.suffix,
-                                       options=job.options, created=input_date(item.source),
-                                       gamma_map=job.plot_format is not None)
+            toolpath, parse_warnings = read_source(item.source.read_text(encoding="latin-1"), source=str(item.source),
+                                                   options=job.options)       # the text goes once read
+            result = convert_toolpath(toolpath, profile, name=item.name, suffix=job.suffix, options=job.options,
+                                      created=input_date(item.source), gamma_map=job.plot_format is not None,
+                                      parse_warnings=parse_warnings)
             image = None if job.plot_format is None else _gamma_map_image(result, job.plot_format)
         except RobotppError as error:
             return FileResult(item, "failed", message=str(error), warnings=_messages(caught),

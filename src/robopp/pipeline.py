@@ -26,7 +26,7 @@ from robopp.program import RobotProgram
 from robopp.toolpath import MotionKind, Toolpath
 
 __all__ = ["ConvertOptions", "ConvertResult", "read_toolpath", "toolpath_format", "convert_toolpath",
-           "convert_source", "input_date", "program_emitter", "render_checked", "grouped_warnings",
+           "convert_source", "read_source", "input_date", "program_emitter", "render_checked", "grouped_warnings",
            "reissue_warnings", "STAGES"]
 
 _log = logging.getLogger(__name__)
@@ -454,6 +454,7 @@ def convert_toolpath(toolpath: Toolpath, profile, *, name: str, suffix: str,
         As raised by the timing and emit stages.
     """
     from robopp.redundancy import selection_summary
+    from robopp.robot.cell import point_blocks
 
     program_emitter(profile, suffix)
     require_motion(toolpath)
@@ -480,7 +481,9 @@ def convert_toolpath(toolpath: Toolpath, profile, *, name: str, suffix: str,
         files, program, cycle_time, check_rows = _checked_program(toolpath, selection, timing, profile, name=name,
                                                                   suffix=suffix, options=options, created=created)
     reissue_warnings(caught)
-    step = np.linalg.norm(np.diff(toolpath.p, axis=0), axis=1)
+    step = np.empty(max(toolpath.n_points - 1, 0))     # each step's length [m], a block at a time (a long path)
+    for rows in point_blocks(len(step)):
+        step[rows] = np.linalg.norm(np.diff(toolpath.p[rows.start:rows.stop + 1], axis=0), axis=1)
     summary = selection_summary(selection, toolpath)
     report = {
         "program": name,
@@ -563,22 +566,33 @@ def _fixed_comparison(options: ConvertOptions, fixed: dict | None, summary: dict
     return {"gamma_deg": math.degrees(options.gamma), **fixed}
 
 
+def read_source(text: str, *, source: str, options: ConvertOptions = ConvertOptions(),
+                progress: Callable[[str], None] = _no_progress) -> tuple[Toolpath, tuple[str, ...]]:
+    """The reading stage of :func:`convert_source`: the toolpath of CLS or G-code ``text``
+    (:func:`read_toolpath`) and its reader's warnings, shown once (one line per kind) and
+    returned as texts for the report (``parse_warnings`` of :func:`convert_toolpath`).
+
+    A caller that lets go of ``text`` once this returns converts a long file without holding it
+    (``robopp convert``: ~60 bytes a point)."""
+    progress("reading the toolpath")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        toolpath = read_toolpath(text, source=source, options=options)
+    return toolpath, tuple(reissue_warnings(caught))
+
+
 def convert_source(text: str, profile, *, source: str, name: str, suffix: str,
                    options: ConvertOptions = ConvertOptions(), created: datetime | None = None,
                    gamma_map: bool = False, progress: Callable[[str], None] = _no_progress,
                    compare_fixed: bool = True) -> tuple[Toolpath, ConvertResult]:
-    """Parse CLS or G-code text and convert it (:func:`read_toolpath`, :func:`convert_toolpath`).
+    """Parse CLS or G-code text and convert it (:func:`read_source`, :func:`convert_toolpath`).
 
     The reader's warnings are shown once and listed in the report with the others. ``progress``
     is called with the name of each stage (:data:`STAGES`) as it starts. Returns the toolpath
     the program follows (``result.toolpath``: with any via points) and the result.
     """
-    progress("reading the toolpath")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        toolpath = read_toolpath(text, source=source, options=options)
-    unique = reissue_warnings(caught)
+    toolpath, parse_warnings = read_source(text, source=source, options=options, progress=progress)
     result = convert_toolpath(toolpath, profile, name=name, suffix=suffix, options=options, created=created,
-                              gamma_map=gamma_map, parse_warnings=tuple(unique), progress=progress,
+                              gamma_map=gamma_map, parse_warnings=parse_warnings, progress=progress,
                               compare_fixed=compare_fixed)
     return result.toolpath, result

@@ -67,7 +67,7 @@ def captured(monkeypatch):
             raise Stop(f"stopped in {name}")
         return stand_in
 
-    for module, name in ((robopp.pipeline, "convert_source"), (robopp.checking, "check_program"),
+    for module, name in ((robopp.pipeline, "convert_toolpath"), (robopp.checking, "check_program"),
                          (robopp.hemming, "plan_hem"), (robopp.batch, "run_batch")):
         monkeypatch.setattr(module, name, recorder(name))
     return calls
@@ -270,7 +270,7 @@ def test_batch_creates_its_missing_folders(cell, captured):
 def test_plot_pdf_and_svg_are_accepted(cell, captured):
     result = run(["convert", cell / "in" / "part.cls", "-o", cell / "p.jbi", "--plot", cell / "g.PDF",
                   "--plot-timing", cell / "t.svg"])
-    assert "stopped in convert_source" in result.output
+    assert "stopped in convert_toolpath" in result.output
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes into any folder")
@@ -306,7 +306,7 @@ def test_an_unwritable_folder_is_named(cell, monkeypatch):
 ])
 def test_values_in_the_wrong_unit_are_warned_about(args, words, cls, tmp_path, captured):
     result = run(["convert", cls, "-o", tmp_path / "p.jbi", *args])
-    assert "stopped in convert_source" in result.output
+    assert "stopped in convert_toolpath" in result.output
     warning = next(line for line in result.output.splitlines() if line.startswith("robopp: warning:"))
     for word in words:
         assert word in warning
@@ -316,7 +316,7 @@ def test_values_in_the_wrong_unit_are_warned_about(args, words, cls, tmp_path, c
                                   ["--frame", "1300,0,-100,0,0,3"], ["--tcp-acc-max", "500"]])
 def test_plausible_values_give_no_warning(args, cls, tmp_path, captured):
     result = run(["convert", cls, "-o", tmp_path / "p.jbi", *args])
-    assert "stopped in convert_source" in result.output and "warning" not in result.output
+    assert "stopped in convert_toolpath" in result.output and "warning" not in result.output
 
 
 @pytest.mark.parametrize("command", ["hem", "simulate hem"])
@@ -364,7 +364,7 @@ def test_machine_on_gcode_is_not_refused(cell, captured):
     gcode = cell / "in" / "op.nc"
     gcode.write_text(GCODE)
     result = run(["convert", gcode, "-o", cell / "p.jbi", "--work-offset", "1,2,3,0,0,0"])
-    assert "stopped in convert_source" in result.output and "warning" not in result.output
+    assert "stopped in convert_toolpath" in result.output and "warning" not in result.output
     batch = run(["batch", cell / "in", "-o", cell / "out", "--work-offset", "1,2,3,0,0,0"])
     assert "stopped in run_batch" in batch.output
 

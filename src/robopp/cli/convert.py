@@ -130,7 +130,7 @@ def convert(toolpath: Path, output: Path, fmt: str | None, name: str | None, rep
     from robopp.cli.streams import read_toolpath_input, refuse_companions_on_stdout, write_report, write_stdout
     from robopp.emit import get_emitter
     from robopp.front import convert as run_conversion
-    from robopp.pipeline import toolpath_format
+    from robopp.pipeline import read_source, toolpath_format
 
     program_file = None if is_stdio(output) else output
     profile = load_robot(kwargs["robot"], cell_frame(kwargs), kwargs["tool"], output=program_file, fmt=fmt)
@@ -141,10 +141,14 @@ def convert(toolpath: Path, output: Path, fmt: str | None, name: str | None, rep
                    Output("--plot", plot, PLOT_SUFFIXES), Output("--plot-timing", plot_timing, PLOT_SUFFIXES)])
     source = read_toolpath_input(toolpath, example="robopp convert - -o PART.JBI < part.cls")
     refuse_idle_conversion_options(kwargs, profile, source.source, {toolpath_format(source.source, source.text)})
+    options = options_from(kwargs)
     with StageProgress(Path(source.source).name) as progress:
-        done = run_conversion(source.text, profile, program_file, source=source.source, format=suffix,
-                              name=program_name_for(name, program_file, source), options=options_from(kwargs),
-                              created=source.created, gamma_map=plot is not None, force=force, progress=progress)
+        parsed, parse_warnings = read_source(source.text, source=source.source, options=options, progress=progress)
+        source = source._replace(text="")       # let the text go: a long file is not held while it converts
+        done = run_conversion(parsed, profile, program_file, format=suffix,
+                              name=program_name_for(name, program_file, source), options=options,
+                              created=source.created, gamma_map=plot is not None, force=force, progress=progress,
+                              parse_warnings=parse_warnings)
     if program_file is None:
         refuse_several_files_on_stdout(done.files, suffix)
         write_stdout(done.files, profile)

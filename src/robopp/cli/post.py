@@ -53,7 +53,7 @@ def post(toolpath: Path, output: Path | None, fmt: str | None, name: str | None,
     from robopp.cli.progress import StageProgress
     from robopp.cli.streams import read_toolpath_input, refuse_companions_on_stdout, write_report, write_stdout
     from robopp.emit import get_emitter, write_program
-    from robopp.pipeline import convert_source, toolpath_format
+    from robopp.pipeline import convert_toolpath, read_source, toolpath_format
 
     output = None if is_stdio(output) else output           # -o - is stdout, as no -o
     profile = load_robot(kwargs["robot"], cell_frame(kwargs), kwargs["tool"], output=output, fmt=fmt)
@@ -68,10 +68,11 @@ def post(toolpath: Path, output: Path | None, fmt: str | None, name: str | None,
                                    {toolpath_format(source.source, source.text)})
     options = options_from(kwargs)
     with StageProgress(Path(source.source).name) as progress:
-        _, result = convert_source(source.text, profile, source=source.source,
-                                   name=program_name_for(name, output, source), suffix=suffix, options=options,
-                                   created=source.created, gamma_map=plot is not None, progress=progress,
-                                   compare_fixed=report is not None)
+        parsed, parse_warnings = read_source(source.text, source=source.source, options=options, progress=progress)
+        source = source._replace(text="")       # let the text go: a long file is not held while it converts
+        result = convert_toolpath(parsed, profile, name=program_name_for(name, output, source), suffix=suffix,
+                                  options=options, created=source.created, gamma_map=plot is not None,
+                                  parse_warnings=parse_warnings, progress=progress, compare_fixed=report is not None)
     write_report(report, result.report)
     if output is not None:
         write_program(result.files, output, profile, force=force)

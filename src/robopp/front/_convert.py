@@ -137,7 +137,8 @@ def stiffness_line(report: dict) -> str:
 def convert(toolpath, robot=None, output=None, *, report=None, format: str | None = None,
             name: str | None = None, source: str | None = None, frame=None, tool=None, options=None,
             gamma_map: bool = False, created: datetime | None = None, force: bool = False,
-            progress: Callable[[str], None] | None = None, **settings) -> Conversion:
+            progress: Callable[[str], None] | None = None, parse_warnings: tuple[str, ...] = (),
+            **settings) -> Conversion:
     """Convert a CLS or G-code toolpath into a controller program, as ``robopp convert`` does.
 
     Parameters
@@ -181,6 +182,9 @@ def convert(toolpath, robot=None, output=None, *, report=None, format: str | Non
         Overwrite program files that belong to another program.
     progress : callable, optional
         Called with the name of each stage as it starts (:data:`robopp.pipeline.STAGES`).
+    parse_warnings : tuple of str
+        For a Toolpath read beforehand (:func:`robopp.pipeline.read_source`): its reader's
+        warnings, listed in the report with the others.
 
     Other Parameters
     ----------------
@@ -231,7 +235,7 @@ def convert(toolpath, robot=None, output=None, *, report=None, format: str | Non
     >>> done = robopp.convert("samples/part.cls", robot="mh80", output="part.jbi")  # doctest: +SKIP
     >>> print("\\n".join(done.summary()))  # doctest: +SKIP
     """
-    from robopp.pipeline import ConvertOptions, convert_source, convert_toolpath, program_name
+    from robopp.pipeline import ConvertOptions, convert_toolpath, program_name, read_source
     from robopp.toolpath import Toolpath
 
     auto = isinstance(frame, str) and frame == "auto"
@@ -250,13 +254,11 @@ def convert(toolpath, robot=None, output=None, *, report=None, format: str | Non
     if created is None and given_path:
         created = input_dates(toolpath)
     stages = {} if progress is None else {"progress": progress}
-    if isinstance(toolpath, Toolpath):
-        result = convert_toolpath(toolpath, profile, name=name, suffix=suffix, options=options, created=created,
-                                  gamma_map=gamma_map, **stages)
-    else:
-        text = Path(toolpath).read_text(encoding="latin-1") if given_path else toolpath
+    if not isinstance(toolpath, Toolpath):      # the text is let go once read: a long file is not held
         source = source or "<text>"
-        _, result = convert_source(text, profile, source=source, name=name, suffix=suffix, options=options,
-                                   created=created, gamma_map=gamma_map, **stages)
+        toolpath, parse_warnings = read_source(Path(toolpath).read_text(encoding="latin-1") if given_path else toolpath,
+                                               source=source, options=options, **stages)
+    result = convert_toolpath(toolpath, profile, name=name, suffix=suffix, options=options, created=created,
+                              gamma_map=gamma_map, parse_warnings=parse_warnings, **stages)
     return write_outputs(Conversion(result, source, output, suffix, options.objective), report, force=force)
 
