@@ -577,9 +577,9 @@ def test_a_long_path_is_planned_a_stretch_at_a_time_from_the_pose_before(mh80_of
     chains = []
     plan_stretch = plan_module._plan_stretch
 
-    def recorded(prob, toolpath, z_user, moves, k, last, *args, **kw):
+    def recorded(prob, toolpath, moves, k, last, *args, **kw):
         chains.append((k, last))
-        return plan_stretch(prob, toolpath, z_user, moves, k, last, *args, **kw)
+        return plan_stretch(prob, toolpath, moves, k, last, *args, **kw)
 
     monkeypatch.setattr(plan_module, "STRETCH_POINTS", 120)
     monkeypatch.setattr(plan_module, "_plan_stretch", recorded)
@@ -609,8 +609,8 @@ def test_a_move_that_fails_its_sampled_check_is_planned_on_every_point_within_th
     tries = []
     plan_stretch = plan_module._plan_stretch
 
-    def recorded(prob, toolpath, z_user, moves, k, last, spacing, angle, *args, **kw):
-        out = plan_stretch(prob, toolpath, z_user, moves, k, last, spacing, angle, *args, **kw)
+    def recorded(prob, toolpath, moves, k, last, spacing, angle, *args, **kw):
+        out = plan_stretch(prob, toolpath, moves, k, last, spacing, angle, *args, **kw)
         tries.append((spacing, out))
         return out
 

@@ -128,7 +128,7 @@ def test_planner_feed_stiffness_is_the_compliance_kernel():
 
     profile = load_profile("mh80")
     tp = _line()
-    prob, _ = _make_problem(profile, tp, robopp.redundancy.feed_directions(tp), DEFAULT_LIMITS)
+    prob = _make_problem(profile, tp, robopp.redundancy.feed_directions(tp), DEFAULT_LIMITS)
     q = np.random.default_rng(3).uniform(-1.5, 1.5, (50, 6))
     r = np.random.default_rng(4).normal(size=(50, 3))
     r /= np.linalg.norm(r, axis=1, keepdims=True)
@@ -145,7 +145,7 @@ def test_rapid_test_with_its_start_given_is_the_test_computing_it():
 
     profile = load_profile("mh80")
     tp = _line()
-    prob, _ = _make_problem(profile, tp, robopp.redundancy.feed_directions(tp), DEFAULT_LIMITS)
+    prob = _make_problem(profile, tp, robopp.redundancy.feed_directions(tp), DEFAULT_LIMITS)
     rng = np.random.default_rng(5)
     starts = rng.uniform(-1.5, 1.5, (7, 6))
     q0 = starts[rng.integers(0, 7, 60)]                      # several moves from each start pose

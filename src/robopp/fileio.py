@@ -71,9 +71,13 @@ def write_files_atomic(files: dict[Path, str], *, newline: str = "\n", encoding:
     """Write several text files so that either all of them appear or none does.
 
     ``newline`` replaces every ``"\\n"``; a text that does not encode fails before any file
-    is touched. See :func:`write_bytes_atomic` for the order of the renames.
+    is touched. Each is encoded as it is written (a program of many parts is not held twice). See
+    :func:`write_bytes_atomic` for the order of the renames.
     """
-    write_bytes_atomic({Path(path): encoded(text, newline=newline, encoding=encoding) for path, text in files.items()})
+    for text in files.values():
+        encoded(text, newline=newline, encoding=encoding)
+    _write_atomic({Path(path): text for path, text in files.items()},
+                  lambda text: encoded(text, newline=newline, encoding=encoding))
 
 
 def encoded(text: str, *, newline: str = "\n", encoding: str = "ascii") -> bytes:
@@ -89,6 +93,11 @@ def write_bytes_atomic(files: dict[Path, bytes]) -> None:
     (given first) never appears before the parts it calls. Temporaries that a killed earlier run
     left beside a target are removed first.
     """
+    _write_atomic(files, lambda data: data)
+
+
+def _write_atomic(files: dict[Path, object], to_bytes) -> None:
+    """:func:`write_bytes_atomic` of ``to_bytes(content)`` for each file's content, made as it is written."""
     temporaries: list[tuple[str, Path]] = []
     folders: dict[Path, set[str]] = {}
     for path in files:
@@ -97,13 +106,13 @@ def write_bytes_atomic(files: dict[Path, bytes]) -> None:
         for folder, names in folders.items():
             folder.mkdir(parents=True, exist_ok=True)
             _remove_orphans(folder, names)
-        for path, data in files.items():
+        for path, content in files.items():
             path = Path(path)
             fd, tmp = tempfile.mkstemp(prefix=_temporary_prefix(path), suffix=".tmp", dir=path.parent)
             temporaries.append((tmp, path))
             os.chmod(tmp, 0o666 & ~_UMASK)
             with os.fdopen(fd, "wb") as handle:
-                handle.write(data)
+                handle.write(to_bytes(content))
                 handle.flush()
                 os.fsync(handle.fileno())
         for tmp, path in reversed(temporaries):

@@ -70,8 +70,8 @@ def test_problem_in_blocks_is_that_of_the_whole_path(monkeypatch, part, robot):
     profile = load_profile(robot)
 
     def problem():
-        prob, z_user = _make_problem(profile, part, feed_directions(part), DEFAULT_LIMITS)
-        return [_base_frames(prob, np.arange(part.n_points)), prob.p, prob.r, prob.pair_bound, prob.cum_bound, z_user,
+        prob = _make_problem(profile, part, feed_directions(part), DEFAULT_LIMITS)
+        return [_base_frames(prob, np.arange(part.n_points)), prob.p, prob.r, prob.pair_bound, prob.cum_bound,
                 step_bound(part.p, part.axis)]
 
     _in_blocks(monkeypatch, problem)
@@ -80,7 +80,7 @@ def test_problem_in_blocks_is_that_of_the_whole_path(monkeypatch, part, robot):
 def test_grid_evaluation_in_blocks_is_that_of_the_whole_path(monkeypatch, part):
     """IK, feasibility, cost and H on a γ grid, the base frames made a block of whole chunks at a time."""
     profile = load_profile("mh80")
-    prob, _ = _make_problem(profile, part, feed_directions(part), DEFAULT_LIMITS)
+    prob = _make_problem(profile, part, feed_directions(part), DEFAULT_LIMITS)
     idx = np.arange(part.n_points)
     gam = np.linspace(0.0, 2 * np.pi, 72, endpoint=False)[None, :] + 0.01 * (idx % 5)[:, None]
     _in_blocks(monkeypatch, lambda: _evaluate(prob, idx, gam, need_H=True))

@@ -35,7 +35,7 @@ def test_pruned_evaluation_is_the_full_one_on_feasible_cells(part, robot, branch
     poses on the feasible cells and NaN on the others; the robots cover windowed and wrapping
     joints, all eight branches and odd subsets of them (a wrist without its pair)."""
     profile = load_profile(robot)
-    prob, _ = _make_problem(profile, part, feed_directions(part), Limits(), branches)
+    prob = _make_problem(profile, part, feed_directions(part), Limits(), branches)
     idx = np.arange(0, len(part.p), 7)
     gam = np.linspace(0.0, 2 * np.pi, 72, endpoint=False)[None, :] + 0.01 * np.arange(len(idx))[:, None]
     q, ok, H, cost = _evaluate(prob, idx, gam, need_H=True)

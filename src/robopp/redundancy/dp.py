@@ -12,7 +12,8 @@ import numpy as np
 
 from robopp.errors import StepBoundError
 from robopp.redundancy.messages import _no_gamma_error
-from robopp.redundancy.problem import _CHUNK, _evaluate, _joint_move, _Problem, _rapid_excess, tcp_rotation
+from robopp.redundancy.problem import (_CHUNK, _evaluate, _joint_move, _Problem, _rapid_excess, tcp_rotation,
+                                       tcp_z_axes)
 from robopp.robot.cell import tcp_positions
 from robopp.robot.kinematics import wrap_angle
 from robopp.toolpath import Toolpath
@@ -133,11 +134,11 @@ def _backtrack(back: np.ndarray, twist: np.ndarray, shifts: np.ndarray, b: int, 
 
 
 
-def _reference_twist(prob: _Problem, z_user: np.ndarray, idx: np.ndarray, dgrid: float) -> np.ndarray:
+def _reference_twist(prob: _Problem, idx: np.ndarray, dgrid: float) -> np.ndarray:
     """Grid steps (len(idx) - 1,) by which the γ = 0 reference turns between samples."""
     if len(idx) < 2:
         return np.zeros(0, dtype=int)
-    R = tcp_rotation(z_user[idx])
+    R = tcp_rotation(tcp_z_axes(prob.axis[idx]))
     x_prev, x_next, z_next = R[:-1, :, 0], R[1:, :, 0], R[1:, :, 2]
     ang = np.arctan2(np.sum(np.cross(x_prev, x_next) * z_next, axis=1), np.sum(x_prev * x_next, axis=1))
     return np.rint(-ang / dgrid).astype(int)
@@ -338,7 +339,7 @@ class _Steps:
         return 2 * np.pi / len(self.grid)
 
 
-def _run_steps(prob, toolpath, z_user, moves, spacing, angle, grid, *, anchor, sample_dirs, gamma_step, max_shift,
+def _run_steps(prob, toolpath, moves, spacing, angle, grid, *, anchor, sample_dirs, gamma_step, max_shift,
                lam, mu, exact_moves=frozenset()) -> _Steps:
     """The samples of the run over ``moves`` and the DP's steps between them (see :func:`_solve_run`);
     the moves in ``exact_moves`` ((start, stop) point ranges) are sampled at every point.
@@ -378,7 +379,7 @@ def _run_steps(prob, toolpath, z_user, moves, spacing, angle, grid, *, anchor, s
     if m > 1:
         weight = np.concatenate([[k[0] / 2 + 0.5], (k[:-1] + k[1:]) / 2, [k[-1] / 2 + 0.5]])
     return _Steps(idx, a, b, grid, offset, end_cell, k, step_bound, shifts,
-                  np.abs(shifts)[None, :] <= width_i[:, None], penalty, _reference_twist(prob, z_user, idx, dgrid),
+                  np.abs(shifts)[None, :] <= width_i[:, None], penalty, _reference_twist(prob, idx, dgrid),
                   weight, np.flatnonzero(prob.rapid[idx[1:]]), exact)
 
 
@@ -529,7 +530,7 @@ def _refined(prob, st: _Steps, h, g_idx, gam_s, gamma_step) -> np.ndarray:
     return gam_s + delta * st.dgrid
 
 
-def _solve_run(prob, toolpath, z_user, moves, k0, k1, spacing, angle, *, objective, gamma0, grid, lam, mu,
+def _solve_run(prob, toolpath, moves, k0, k1, spacing, angle, *, objective, gamma0, grid, lam, mu,
                bound, refine, prefer=None, start_gamma=None, anchor=None, want_map=False, gamma_step=None,
                max_shift=_MAX_SHIFT, sample_dirs=None, exact_moves=frozenset()) -> _RunResult | None:
     """Dynamic programme over the moves [k0, k1) as one chain; γ at every point they cover.
@@ -552,7 +553,7 @@ def _solve_run(prob, toolpath, z_user, moves, k0, k1, spacing, angle, *, objecti
     ``exact_moves``: (start, stop) point ranges of moves sampled at every point, their γ on the
     grid (moves whose check failed between samples, :func:`robopp.redundancy.plan._plan_chain`).
     """
-    st = _run_steps(prob, toolpath, z_user, moves[k0:k1], spacing, angle, grid, anchor=anchor,
+    st = _run_steps(prob, toolpath, moves[k0:k1], spacing, angle, grid, anchor=anchor,
                     sample_dirs=sample_dirs, gamma_step=gamma_step, max_shift=max_shift, lam=lam, mu=mu,
                     exact_moves=exact_moves)
     ok, H, cost, trans, q0 = _grid_pass(prob, st.idx, st.grid, st.step_bound, st.shifts, st.twist, st.allowed,

@@ -239,7 +239,7 @@ def fixed_gamma_stiffness(profile, toolpath: Toolpath, *, gamma: float = 0.0, st
     TCP poses, rapid deviations and warnings): a fixed γ to set beside a chosen objective. Raises
     what that call raises (ReachError where γ = ``gamma`` cannot run the path)."""
     _, gamma_points = _point_gammas(gamma, "fixed", toolpath.n_points)
-    prob, _ = _make_problem(profile, toolpath, _stiff_directions(toolpath, stiff_dir),
+    prob = _make_problem(profile, toolpath, _stiff_directions(toolpath, stiff_dir),
                             DEFAULT_LIMITS if limits is None else limits)
     plan = _Plan.unfilled(toolpath.n_points)
     _plan_fixed(prob, toolpath, plan, None, gamma_points, 0.0, 0.0, False, by_stiffness=stiff_dir is not None)
@@ -308,7 +308,7 @@ def _select_poses(profile, toolpath: Toolpath, *, objective, gamma, stiff_dir, l
     if n_gamma < 4:
         raise RobotppError(f"n_gamma must be at least 4, got {n_gamma}")
     feed = _stiff_directions(toolpath, stiff_dir)
-    prob, z_user = _make_problem(profile, toolpath, feed, lim, branches, home)
+    prob = _make_problem(profile, toolpath, feed, lim, branches, home)
     grid = gamma + np.arange(n_gamma) * (2 * np.pi / n_gamma)
     plan = _Plan.unfilled(n)
     if objective == "fixed":
@@ -316,7 +316,7 @@ def _select_poses(profile, toolpath: Toolpath, *, objective, gamma, stiff_dir, l
                     by_stiffness=stiff_dir is not None)
     else:
         stiff = objective in _STIFFNESS
-        _plan_chain(prob, toolpath, z_user, plan, sample_spacing, sample_angle, refine=refine, lam=smoothness,
+        _plan_chain(prob, toolpath, plan, sample_spacing, sample_angle, refine=refine, lam=smoothness,
                     mu=rotation_cost, objective=objective, gamma0=gamma, grid=grid, bound=lim.max_joint_step,
                     want_map=gamma_map, gamma_step=max_gamma_step if stiff else None,
                     max_shift=_OPEN_SHIFT if max_gamma_step is None and stiff else _MAX_SHIFT,
@@ -357,7 +357,7 @@ def _plan_fixed(prob, toolpath, plan: _Plan, grid, gamma_points, sample_spacing,
         plan.q[a:b], q_prev, prefer = qm, qm[-1], pos
 
 
-def _plan_chain(prob, toolpath, z_user, plan: _Plan, sample_spacing, sample_angle, *, refine, lam, mu, **kw) -> None:
+def _plan_chain(prob, toolpath, plan: _Plan, sample_spacing, sample_angle, *, refine, lam, mu, **kw) -> None:
     """The DP objectives: the rest of the path (up to :data:`STRETCH_POINTS` points of whole moves)
     as one chain, cut at a rapid only where the branch cannot go on (:func:`_plan_stretch`). A
     stretch that fails its check between samples in a move is solved again with that move on
@@ -371,7 +371,7 @@ def _plan_chain(prob, toolpath, z_user, plan: _Plan, sample_spacing, sample_angl
     exact_moves = set()
     while k < K:
         last = max(k + 1, int(np.searchsorted(move_ends, moves[k][0] + STRETCH_POINTS, side="right")))
-        stretch = _plan_stretch(prob, toolpath, z_user, moves, k, last, spacing, angle, q_prev,
+        stretch = _plan_stretch(prob, toolpath, moves, k, last, spacing, angle, q_prev,
                                 refine=refine and (spacing > 0 or angle > 0), prefer=prefer, start_gamma=gamma_prev,
                                 lam=lam, mu=mu, exact_moves=frozenset(exact_moves), **kw)
         if isinstance(stretch, _Resample):
@@ -399,7 +399,7 @@ def _plan_chain(prob, toolpath, z_user, plan: _Plan, sample_spacing, sample_angl
         k, spacing, angle = end, sample_spacing, sample_angle
 
 
-def _plan_stretch(prob, toolpath, z_user, moves, k, K, spacing, angle, q_prev, *, refine, prefer, start_gamma, lam,
+def _plan_stretch(prob, toolpath, moves, k, K, spacing, angle, q_prev, *, refine, prefer, start_gamma, lam,
                   mu, **kw):
     """Plan the moves [k, K) as far as one branch goes, with its repairs.
 
@@ -414,21 +414,21 @@ def _plan_stretch(prob, toolpath, z_user, moves, k, K, spacing, angle, q_prev, *
     was on every point (the caller solves the whole stretch on every point).
     """
     run = dict(start_gamma=start_gamma, lam=lam, mu=mu, **kw)
-    res = _solve_run(prob, toolpath, z_user, moves, k, K, spacing, angle, refine=refine, prefer=prefer, **run)
+    res = _solve_run(prob, toolpath, moves, k, K, spacing, angle, refine=refine, prefer=prefer, **run)
     chosen, death = res.branch_pos, res.death
     sub = replace(prob, branches=prob.branches[[chosen]])
     if res.end < K:
-        res = _solve_run(sub, toolpath, z_user, moves, k, res.end, spacing, angle, refine=refine, **run)
+        res = _solve_run(sub, toolpath, moves, k, res.end, spacing, angle, refine=refine, **run)
     end = res.end
     a = moves[k][0]
     gam_run = res.gamma.copy()
-    qm, failure, swings = _fine_repaired(prob, chosen, toolpath, z_user, moves[k:end], a, gam_run, q_prev,
+    qm, failure, swings = _fine_repaired(prob, chosen, toolpath, moves[k:end], a, gam_run, q_prev,
                                          lam=lam, mu=mu, **kw)
     if failure is not None and failure[0] in ("pose", "step") and spacing > 0:
         first = int(failure[1][0]) + (a if failure[0] == "step" else 0)
         move = moves[k + int(np.searchsorted([u for u, _ in moves[k:end]], first, side="right")) - 1]
         return None if move in kw["exact_moves"] else _Resample(move)
-    res, gam_run, qm, failure, swings, chosen = _fewer_turns(prob, chosen, toolpath, z_user, moves, k, end, spacing,
+    res, gam_run, qm, failure, swings, chosen = _fewer_turns(prob, chosen, toolpath, moves, k, end, spacing,
                                                              angle, q_prev, (res, gam_run, qm, failure, swings), **run)
     res.gamma, res.death = gam_run, death
     return res, chosen, qm, failure, swings

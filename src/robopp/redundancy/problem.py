@@ -179,7 +179,7 @@ class _Problem:
     """Everything the evaluation of a pose needs, in the robot base frame."""
 
     kin: object
-    z_user: np.ndarray        # (n, 3) TCP z axes, workpiece frame (R_base_tcp at γ = 0: :func:`_base_frames`)
+    axis: np.ndarray          # (n, 3) CL tool axes, workpiece frame (the toolpath's): TCP z = tcp_z_axes(axis)
     R_bw: np.ndarray          # (3, 3) the workpiece frame's rotation in the base frame
     p: np.ndarray             # (n, 3) TCP positions, base frame
     r: np.ndarray             # (n, 3) stiff directions, base frame
@@ -205,12 +205,9 @@ class _Problem:
 
 def _make_problem(profile, toolpath: Toolpath, feed: np.ndarray, lim: Limits, branches=None, home=None):
     """The :class:`_Problem` of ``toolpath`` in the cell of ``profile`` (stiff directions ``feed``
-    (n, 3), workpiece frame), and the TCP z axes (n, 3) in the workpiece frame."""
+    (n, 3), workpiece frame)."""
     R_bw, p_bw = profile.T_base_workpiece[:3, :3], profile.T_base_workpiece[:3, 3]
-    axis, n = np.asarray(toolpath.axis, dtype=float), toolpath.n_points
-    z_user = np.empty((n, 3))
-    for rows in point_blocks(n):
-        z_user[rows] = tcp_z_axes(axis[rows])
+    axis = np.asarray(toolpath.axis, dtype=float)
     p = toolpath.p @ R_bw.T             # one product for the whole path: BLAS may take another kernel for a block
     p += p_bw
     q_min, q_max = np.asarray(profile.q_min, float), np.asarray(profile.q_max, float)
@@ -222,7 +219,7 @@ def _make_problem(profile, toolpath: Toolpath, feed: np.ndarray, lim: Limits, br
     slack = pair_bound - lim.max_joint_step * _TRAVEL_SLACK / lim.step_length
     np.maximum(np.minimum(pair_bound, lim.max_joint_step, out=pair_bound), slack, out=pair_bound)
     prob = _Problem(
-        kin=profile.kinematics, z_user=z_user, R_bw=R_bw, p=p,
+        kin=profile.kinematics, axis=axis, R_bw=R_bw, p=p,
         r=feed @ R_bw.T, T_ft=np.asarray(profile.T_flange_tcp, float), R_ft=profile.T_flange_tcp[:3, :3], p_ft=profile.T_flange_tcp[:3, 3],
         lo=q_min, hi=q_max, wraps=span >= _WRAP_SPAN, windowed=(span > 2 * np.pi) & (span < _WRAP_SPAN),
         window_centre=(q_min + q_max) / 2,
@@ -231,7 +228,7 @@ def _make_problem(profile, toolpath: Toolpath, feed: np.ndarray, lim: Limits, br
         home=(q_min + q_max) / 2 if home is None else np.asarray(home, float), half_range=span / 2,
         pair_bound=pair_bound, cum_bound=np.concatenate([[0.0], np.cumsum(pair_bound)]),
         rapid=np.asarray(toolpath.kind) == MotionKind.RAPID, robot=str(getattr(profile, "name", "")))
-    return prob, z_user
+    return prob
 
 
 
@@ -246,7 +243,7 @@ def _wrist_distance(kin, T_base_flange: np.ndarray, back: bool):
 
 def _base_frames(prob: _Problem, idx: np.ndarray) -> np.ndarray:
     """R_base_tcp (m, 3, 3) at γ = 0 at points idx (m,): made when asked (72 bytes a point, not held)."""
-    return prob.R_bw @ tcp_rotation(prob.z_user[idx])
+    return prob.R_bw @ tcp_rotation(tcp_z_axes(prob.axis[idx]))
 
 
 

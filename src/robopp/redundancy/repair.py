@@ -17,7 +17,7 @@ from robopp.redundancy.turns import _fine, _in_one_turn
 from robopp.robot.kinematics import wrap_angle
 
 
-def _repair_window(sub, toolpath, z_user, move, i, a, gam_run, *, lam, mu, **kw) -> bool:
+def _repair_window(sub, toolpath, move, i, a, gam_run, *, lam, mu, **kw) -> bool:
     """Solve the points around point i again at full resolution, the window's end points held.
 
     The window grows (4, 16, 64, 256, 1024 points each side, then the whole ``move`` =
@@ -30,7 +30,7 @@ def _repair_window(sub, toolpath, z_user, move, i, a, gam_run, *, lam, mu, **kw)
         w0, w1 = (u, v) if half is None else (max(u, i - half), min(v, i + half + 1))
         if w1 - w0 >= 3:
             try:
-                res = _solve_run(sub, toolpath, z_user, [(w0, w1)], 0, 1, 0.0, 0.0, refine=False,
+                res = _solve_run(sub, toolpath, [(w0, w1)], 0, 1, 0.0, 0.0, refine=False,
                                  anchor=(float(gam_run[w0 - a]), float(gam_run[w1 - 1 - a])), lam=lam, mu=mu, **kw)
             except ReachError:          # a point of the window infeasible on this branch: not a window's fix
                 return False
@@ -50,7 +50,7 @@ def _repair_window(sub, toolpath, z_user, move, i, a, gam_run, *, lam, mu, **kw)
 
 
 
-def _held_in_one_turn(prob: _Problem, chosen: int, joints, toolpath, z_user, moves, k: int, end: int,
+def _held_in_one_turn(prob: _Problem, chosen: int, joints, toolpath, moves, k: int, end: int,
                       q0: np.ndarray, q_prev, spacing: float, angle: float, *, start_gamma, lam, mu, **kw):
     """Plan the moves [k, end) again with the wrapping ``joints`` kept in one turn, so that no
     chain can wind them past their range: about their values ``q0`` at the run's first point,
@@ -65,7 +65,7 @@ def _held_in_one_turn(prob: _Problem, chosen: int, joints, toolpath, z_user, mov
     for centre, branches in itertools.product(centres, (prob.branches[[chosen]], prob.branches)):
         held = _in_one_turn(replace(prob, branches=branches), centre, joints)
         try:
-            retry = _solve_run(held, toolpath, z_user, moves, k, end, spacing, angle, refine=False,
+            retry = _solve_run(held, toolpath, moves, k, end, spacing, angle, refine=False,
                                prefer=0 if len(branches) == 1 else chosen, start_gamma=start_gamma, lam=lam, mu=mu,
                                **kw)
         except ReachError:
@@ -74,7 +74,7 @@ def _held_in_one_turn(prob: _Problem, chosen: int, joints, toolpath, z_user, mov
             continue
         pos = int(np.flatnonzero(prob.branches == branches[retry.branch_pos])[0])
         gam_run = retry.gamma.copy()
-        qm, failure, swings = _fine_repaired(replace(held, branches=prob.branches), pos, toolpath, z_user,
+        qm, failure, swings = _fine_repaired(replace(held, branches=prob.branches), pos, toolpath,
                                              moves[k:end], a, gam_run, q_prev, lam=lam, mu=mu, **kw)
         if (failure is None or failure[0] == "rapid") and not swings:
             return retry, gam_run, qm, failure, swings, pos
@@ -82,7 +82,7 @@ def _held_in_one_turn(prob: _Problem, chosen: int, joints, toolpath, z_user, mov
 
 
 
-def _fine_repaired(prob: _Problem, pos: int, toolpath, z_user, moves, a: int, gam_run: np.ndarray, q_prev,
+def _fine_repaired(prob: _Problem, pos: int, toolpath, moves, a: int, gam_run: np.ndarray, q_prev,
                    *, lam, mu, **kw):
     """:func:`_fine` on the run of ``moves`` (starting at point ``a``) on branch position ``pos``,
     repairing up to three times where γ interpolated between samples (or refined) breaks a limit
@@ -99,7 +99,7 @@ def _fine_repaired(prob: _Problem, pos: int, toolpath, z_user, moves, a: int, ga
         if failure is None or failure[0] not in ("pose", "step"):
             break
         bad = failure[1] if failure[0] == "pose" else a + failure[1]
-        repaired = [_repair_window(sub, toolpath, z_user, moves[int(np.searchsorted(starts, i, side="right")) - 1],
+        repaired = [_repair_window(sub, toolpath, moves[int(np.searchsorted(starts, i, side="right")) - 1],
                                    int(i), a, gam_run, lam=lam, mu=mu, **kw)
                     for i in bad[np.concatenate([[True], np.diff(bad) > 1])]]     # the first point of each stretch
         if not any(repaired):           # γ unchanged: the check would fail the same way again
@@ -108,7 +108,7 @@ def _fine_repaired(prob: _Problem, pos: int, toolpath, z_user, moves, a: int, ga
     return qm, failure, swings
 
 
-def _fewer_turns(prob: _Problem, chosen: int, toolpath, z_user, moves, k: int, end: int, spacing: float,
+def _fewer_turns(prob: _Problem, chosen: int, toolpath, moves, k: int, end: int, spacing: float,
                  angle: float, q_prev, current, *, start_gamma, lam, mu, **kw):
     """Where the plan ``current`` of the moves [k, end) winds a wrapping joint past its range (a
     "turns" failure, or swings at rapids): plan them again with 10x the rotation penalties, kept
@@ -122,7 +122,7 @@ def _fewer_turns(prob: _Problem, chosen: int, toolpath, z_user, moves, k: int, e
     a, b = moves[k][0], moves[end - 1][1]
     if (failure is not None and failure[0] == "turns") or swings:
         sub = replace(prob, branches=prob.branches[[chosen]])
-        retry = _solve_run(sub, toolpath, z_user, moves, k, end, spacing, angle, refine=False,
+        retry = _solve_run(sub, toolpath, moves, k, end, spacing, angle, refine=False,
                            start_gamma=start_gamma, lam=10 * lam, mu=10 * mu, **kw)
         if retry is not None and retry.end == end:
             q_try, f_try, s_try = _fine(prob, a, b, retry.gamma, np.full(b - a, chosen), q_prev)
@@ -130,7 +130,7 @@ def _fewer_turns(prob: _Problem, chosen: int, toolpath, z_user, moves, k: int, e
                 res, gam_run, qm, failure, swings = retry, retry.gamma, q_try, f_try, s_try
     if (failure is not None and failure[0] == "turns") or swings:
         joints = [j for _, j in swings] if failure is None or failure[0] != "turns" else [failure[1][0]]
-        held = _held_in_one_turn(prob, chosen, joints, toolpath, z_user, moves, k, end, qm[0], q_prev,
+        held = _held_in_one_turn(prob, chosen, joints, toolpath, moves, k, end, qm[0], q_prev,
                                  spacing, angle, start_gamma=start_gamma, lam=lam, mu=mu, **kw)
         if held is not None:
             res, gam_run, qm, failure, swings, chosen = held

@@ -46,7 +46,7 @@ def pose_table(profile, toolpath: Toolpath, points, *, n_gamma: int = 24, limits
     sub = replace(toolpath, p=toolpath.p[idx], axis=toolpath.axis[idx], kind=np.full(len(idx), MotionKind.FEED),
                   feed=toolpath.feed[idx], source_line=toolpath.source_line[idx],
                   operation=toolpath.operation[idx])
-    prob, _ = _make_problem(profile, sub, feed[idx], lim, branches)
+    prob = _make_problem(profile, sub, feed[idx], lim, branches)
     grid = np.arange(n_gamma) * (2 * np.pi / n_gamma)
     m = len(idx)
     q, ok, H, cost = _evaluate(prob, np.arange(m), np.broadcast_to(grid, (m, n_gamma)), need_H=True)
@@ -84,11 +84,12 @@ def selection_summary(selection: PoseSelection, toolpath: Toolpath) -> dict:
         step[steps] = np.abs(np.diff(q[steps.start:steps.stop + 1], axis=0)).max(axis=1)
     inside = kind[1:] != MotionKind.RAPID
     largest, joint, ratio = 0.0, None, 0.0
-    if inside.any():
-        s = step[inside]
-        k = int(np.flatnonzero(inside)[np.argmax(s)])       # the first step with the largest change
+    if inside.any():                            # (no masked copies of the whole path's steps)
+        k = int(np.argmax(np.where(inside, step, -np.inf)))     # the first step with the largest change
         largest, joint = float(np.degrees(step[k])), int(np.argmax(np.abs(q[k + 1] - q[k]))) + 1
-        ratio = float((s / step_bound(toolpath.p, toolpath.axis, selection.limits)[inside]).max())
+        over = step_bound(toolpath.p, toolpath.axis, selection.limits)     # each step over its bound
+        np.divide(step, over, out=over)
+        ratio = float(np.max(over, where=inside, initial=-np.inf))
     rapid = np.flatnonzero(kind[1:] == MotionKind.RAPID)
     dev = selection.rapid_deviation[rapid + 1] if len(selection.rapid_deviation) else np.zeros(0)
     return {
