@@ -52,9 +52,12 @@ def test_generated_part_converts_and_checks(seed, tmp_path, cases):
 #: U axis passes 180° (5526: written in pulses instead, with a warning), CL points microns apart
 #: around a rapid with a via point (1485: check matched them in order only with the written
 #: rounding taken into account), and short moves planned with J4 near its speed limit whose pulses'
-#: rounding shortens them (1428, 1493: slowed there and rendered again, with a warning).
+#: rounding shortens them (1428, 1493: slowed there and rendered again, with a warning), and a
+#: stiffest branch that winds J4 past its range whichever way it is planned, the rapids left to
+#: unwind it a whole turn (3140: planned on the other wrist branch instead).
 REGRESSIONS = [(758, "r2000ic165f"), (418, "lrmate200ic"), (586, "lrmate200ic"), (146, "r2000ic165f"),
-               (951, "mh80"), (5526, "mh80"), (1485, "mh80"), (1428, "mh80"), (1493, "r2000ic165f")]
+               (951, "mh80"), (5526, "mh80"), (1485, "mh80"), (1428, "mh80"), (1493, "r2000ic165f"),
+               (3140, "r2000ic165f")]
 
 
 @pytest.mark.parametrize("seed, robot", REGRESSIONS)

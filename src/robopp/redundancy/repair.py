@@ -111,16 +111,52 @@ def _fine_repaired(prob: _Problem, pos: int, toolpath, moves, a: int, gam_run: n
 def _fewer_turns(prob: _Problem, chosen: int, toolpath, moves, k: int, end: int, spacing: float,
                  angle: float, q_prev, current, *, start_gamma, lam, mu, **kw):
     """Where the plan ``current`` of the moves [k, end) winds a wrapping joint past its range (a
-    "turns" failure, or swings at rapids): plan them again with 10x the rotation penalties, kept
-    when its check passes with fewer swings; where that does not do, with the joints held in one
-    turn (:func:`_held_in_one_turn`).
+    "turns" failure, or swings at rapids): its repairs on branch position ``chosen``
+    (:func:`_unwound`); where they leave it winding, the first other branch position whose plan,
+    with the same repairs, does not (a wrist that spins a whole turn in a rapid is often more than
+    via points can keep on the line; ``current`` stands when none does).
 
     ``current`` and the return value: (run result, γ of its points, poses, failure, swings), and
     the return value the branch position last.
     """
+    run = dict(start_gamma=start_gamma, lam=lam, mu=mu, **kw)
+    out = _unwound(prob, chosen, toolpath, moves, k, end, spacing, angle, q_prev, current, **run)
+    if not _winds(out[3], out[4]):
+        return out
+    a = moves[k][0]
+    for pos in (p for p in range(len(prob.branches)) if p != chosen):
+        try:
+            retry = _solve_run(replace(prob, branches=prob.branches[[pos]]), toolpath, moves, k, end, spacing, angle,
+                               refine=False, **run)
+        except ReachError:              # a point infeasible on that branch, or no chain keeps its steps
+            continue
+        if retry is None or retry.end != end:
+            continue
+        gam_run = retry.gamma.copy()
+        other = _unwound(prob, pos, toolpath, moves, k, end, spacing, angle, q_prev,
+                         (retry, gam_run, *_fine_repaired(prob, pos, toolpath, moves[k:end], a, gam_run, q_prev,
+                                                          lam=lam, mu=mu, **kw)), **run)
+        if (other[3] is None or other[3][0] == "rapid") and not other[4]:
+            return other
+    return out
+
+
+def _winds(failure, swings) -> bool:
+    """Whether a plan's check says it winds a wrapping joint past its range."""
+    return (failure is not None and failure[0] == "turns") or bool(swings)
+
+
+def _unwound(prob: _Problem, chosen: int, toolpath, moves, k: int, end: int, spacing: float,
+             angle: float, q_prev, current, *, start_gamma, lam, mu, **kw):
+    """Where the plan ``current`` of the moves [k, end) on branch position ``chosen`` winds a
+    wrapping joint past its range (:func:`_winds`): plan them again with 10x the rotation
+    penalties, kept when its check passes with fewer swings; where that does not do, with the
+    joints held in one turn (:func:`_held_in_one_turn`). Arguments and return value as
+    :func:`_fewer_turns`.
+    """
     res, gam_run, qm, failure, swings = current
     a, b = moves[k][0], moves[end - 1][1]
-    if (failure is not None and failure[0] == "turns") or swings:
+    if _winds(failure, swings):
         sub = replace(prob, branches=prob.branches[[chosen]])
         retry = _solve_run(sub, toolpath, moves, k, end, spacing, angle, refine=False,
                            start_gamma=start_gamma, lam=10 * lam, mu=10 * mu, **kw)
@@ -128,7 +164,7 @@ def _fewer_turns(prob: _Problem, chosen: int, toolpath, moves, k: int, end: int,
             q_try, f_try, s_try = _fine(prob, a, b, retry.gamma, np.full(b - a, chosen), q_prev)
             if (f_try is None or f_try[0] == "rapid") and (failure is not None or len(s_try) < len(swings)):
                 res, gam_run, qm, failure, swings = retry, retry.gamma, q_try, f_try, s_try
-    if (failure is not None and failure[0] == "turns") or swings:
+    if _winds(failure, swings):
         joints = [j for _, j in swings] if failure is None or failure[0] != "turns" else [failure[1][0]]
         held = _held_in_one_turn(prob, chosen, joints, toolpath, moves, k, end, qm[0], q_prev,
                                  spacing, angle, start_gamma=start_gamma, lam=lam, mu=mu, **kw)
