@@ -240,7 +240,7 @@ def fixed_gamma_stiffness(profile, toolpath: Toolpath, *, gamma: float = 0.0, st
     what that call raises (ReachError where γ = ``gamma`` cannot run the path)."""
     _, gamma_points = _point_gammas(gamma, "fixed", toolpath.n_points)
     prob = _make_problem(profile, toolpath, _stiff_directions(toolpath, stiff_dir),
-                            DEFAULT_LIMITS if limits is None else limits)
+                         DEFAULT_LIMITS if limits is None else limits)
     plan = _Plan.unfilled(toolpath.n_points)
     _plan_fixed(prob, toolpath, plan, None, gamma_points, 0.0, 0.0, False, by_stiffness=stiff_dir is not None)
     return _stiffness_index(prob, plan.q, prob.r)
