@@ -14,7 +14,7 @@ import pytest
 
 from robopp.emit import get_emitter, read_jbi, read_krl, read_ls, render_jbi, render_krl, render_ls
 from robopp.emit import jbi as jbi_module
-from robopp.emit._common import without_possessive
+from robopp.emit._common import POSSESSIVE_REPEATS, without_possessive
 from robopp.emit.jbi import lint_jbi
 from robopp.emit.krl import lint_krl
 from robopp.emit.ls import lint_ls
@@ -216,8 +216,8 @@ def test_krl_lint_runs_are_the_lines(make_program, kr120):
 
 
 def test_run_patterns_match_the_same_without_possessive_repeats(make_program, mh80, lrmate, kr120):
-    """Python 3.10 compiles the run patterns without their possessive repeats (:func:`run_pattern`):
-    they must match the same runs."""
+    """Python 3.10, and 3.11 before 3.11.5, compile the run patterns without their possessive
+    repeats (:func:`run_pattern`): they must match the same runs."""
     from robopp.emit import krl as krl_module, ls as ls_module
 
     patterns = [jbi_module._PULSE_RUN, jbi_module._RECTAN_RUN, jbi_module._LINT_PULSE_RUN,
@@ -229,7 +229,7 @@ def test_run_patterns_match_the_same_without_possessive_repeats(make_program, mh
     texts += [t for joints in (False, True) for t in _modules(make_program, kr120, joints).values()]
     for pattern in patterns:
         plain = re.compile(without_possessive(pattern.pattern))
-        assert (plain.pattern != pattern.pattern) == (sys.version_info >= (3, 11))    # 3.10 compiled it plain
+        assert (plain.pattern != pattern.pattern) == (sys.version_info >= POSSESSIVE_REPEATS)   # or compiled it plain
         for text in texts:
             starts = [0] + [m.end() for m in re.finditer("\n", text)]
             assert [(s, m.end()) for s in starts if (m := pattern.match(text, s))] == \

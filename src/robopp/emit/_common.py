@@ -536,11 +536,16 @@ def decimal_values(digits, places) -> np.ndarray:
 def run_pattern(pattern: str) -> re.Pattern:
     """Compile the pattern of a run of lines. Its possessive repeats (``++``, ``*+``, ``{m,n}+``,
     Python 3.11) never need to give back what they took (a number stops at a letter or a comma, a
-    run at the first line of another kind), so without them, as it is compiled on Python 3.10, it
-    matches the same text (more slowly). ASCII: ``\\d`` is 0-9 alone, the only digits of a file read
-    as latin-1, and matched about 1.6 times as fast as every Unicode digit (a text with others goes
-    to the per-line reading, the definition)."""
-    return re.compile(pattern if sys.version_info >= (3, 11) else without_possessive(pattern), re.ASCII)
+    run at the first line of another kind), so without them it matches the same text (more slowly):
+    so it is compiled on Python 3.10, and before 3.11.5, whose possessive repeats could match what
+    the plain ones do not (CPython gh-106052, gh-100061; Debian 12's python3 is 3.11.2). ASCII:
+    ``\\d`` is 0-9 alone, the only digits of a file read as latin-1, and matched about 1.6 times as
+    fast as every Unicode digit (a text with others goes to the per-line reading, the definition)."""
+    return re.compile(pattern if sys.version_info >= POSSESSIVE_REPEATS else without_possessive(pattern), re.ASCII)
+
+
+#: The first Python whose possessive repeats match as documented (CPython gh-106052, gh-100061).
+POSSESSIVE_REPEATS = (3, 11, 5)
 
 
 def without_possessive(pattern: str) -> str:

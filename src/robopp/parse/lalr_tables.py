@@ -130,13 +130,23 @@ def _resolved(value, memo: dict):
     return value
 
 
+#: Widths of a pattern from this on are sre's "unbounded" (its MAXREPEAT, 2**32 - 1, or more).
+_UNBOUNDED_WIDTH = 2 ** 32 - 1
+
+
 def canonical_tables(tables: dict) -> dict:
     """Saved tables (``{"data": ..., "memo": ...}``) in a form that two builds of one grammar
     share: memo references resolved, and the LALR states renumbered in the order a breadth-first
     walk from the start states meets them (each state's actions by symbol name), the actions
     keyed by symbol name. Lark numbers states and symbols in the order of the process's string
-    hashes; the automaton is the same."""
+    hashes; the automaton is the same. A terminal whose pattern has no longest match records sre's
+    "unbounded" as its widest, which Python patch releases give differently (2**32 - 1 on 3.11.2,
+    2**64 on 3.11.7): it is None here."""
     data = _resolved(tables["data"], tables["memo"])
+    for terminal in data["parser"]["lexer_conf"]["terminals"]:
+        width = terminal["pattern"].get("_width")
+        if width is not None and width[1] >= _UNBOUNDED_WIDTH:
+            terminal["pattern"]["_width"] = type(width)((width[0], None))
     table = data["parser"]["parser"]
     symbols, states = table["tokens"], table["states"]
     order = {}
