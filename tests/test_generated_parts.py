@@ -54,16 +54,39 @@ def test_generated_part_converts_and_checks(seed, tmp_path, cases):
 #: rounding taken into account), and short moves planned with J4 near its speed limit whose pulses'
 #: rounding shortens them (1428, 1493: slowed there and rendered again, with a warning), and a
 #: stiffest branch that winds J4 past its range whichever way it is planned, the rapids left to
-#: unwind it a whole turn (3140: planned on the other wrist branch instead).
+#: unwind it a whole turn (3140: planned on the other wrist branch instead), and a stiffest γ that
+#: winds J4 past its range inside a move on every branch (7523: planned as min-rotation, with a
+#: warning).
 REGRESSIONS = [(758, "r2000ic165f"), (418, "lrmate200ic"), (586, "lrmate200ic"), (146, "r2000ic165f"),
                (951, "mh80"), (5526, "mh80"), (1485, "mh80"), (1428, "mh80"), (1493, "r2000ic165f"),
-               (3140, "r2000ic165f")]
+               (3140, "r2000ic165f"), (7523, "r2000ic165f")]
 
 
 @pytest.mark.parametrize("seed, robot", REGRESSIONS)
 def test_benchmark_cases_that_once_failed(seed, robot, tmp_path):
     outcome = partgen.run_case(partgen.make_case(seed, robot), tmp_path)
     assert outcome.passed, "\n" + outcome.report()
+
+
+def test_a_stiffest_gamma_that_winds_a_joint_past_its_range_is_planned_as_min_rotation_with_a_warning():
+    """Case 7523: every branch's stiffness plan winds J4 past [-360°, 360°] inside a move; min-rotation does not."""
+    import warnings
+
+    from robopp.front import robot_profile
+    from robopp.pipeline import read_toolpath
+    from robopp.redundancy import select_poses
+    from robopp.robot.transforms import pose_from_xyzwpr
+
+    case = partgen.make_case(7523, "r2000ic165f")
+    profile = robot_profile(case.robot, frame=pose_from_xyzwpr(case.frame), tool=pose_from_xyzwpr(case.tool))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        toolpath = read_toolpath(case.text, source="part.cls")
+        stiffness = select_poses(profile, toolpath, objective="stiffness")
+        least = select_poses(profile, toolpath, objective="min-rotation")
+    wound = [w for w in stiffness.warnings if "used min-rotation there" in w]
+    assert len(wound) == 1 and "the stiffest γ winds J4 past its range" in wound[0], stiffness.warnings
+    assert np.array_equal(stiffness.q, least.q)         # that stretch is the whole part: the min-rotation plan
 
 
 # ----------------------------------------------------------------------------- the generator

@@ -69,6 +69,11 @@ forced it and the joint motion. Joints with 420° of range or more (J4 and J6, J
 MH80) may run at ``q ± 2π``: their values are unwrapped along the path and shifted by whole
 turns to lie inside the limits, nearest the pose before. A joint with a little more than one
 turn (the LR Mate's J4, ±190°) is kept in the 360° window about the middle of its range.
+Where the chosen γ winds such a joint further than its range holds (a contour whose feed
+direction turns round the tool), the stretch is planned again with larger rotation penalties,
+then with the joint held in one turn, then on another branch; where a stiffness plan still
+winds it on every branch, that stretch is planned as ``"min-rotation"`` plans it, with a
+warning.
 
 For ``"fixed"`` the branch is kept from one operation to the next when it is feasible
 there.

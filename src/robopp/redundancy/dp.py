@@ -154,6 +154,7 @@ class _RunResult:
     map_H: np.ndarray       # (m, G) H in the chosen branch, NaN where infeasible
     flat: bool              # H does not depend on γ on this run
     death: tuple | None     # cut: (point where the branch's chains end, whether some γ is feasible there)
+    wound: tuple | None = None  # planned as min-rotation: the stiffness plan's "turns" failure (joint, sentence)
 
 
 

@@ -305,6 +305,13 @@ def _fixed_text(gamma: np.ndarray) -> str:
     return f"γ = {math.degrees(gamma[0]):.1f}°" if np.ptp(gamma) < 1e-12 else "the given γ"
 
 
+def _least_turning_warning(toolpath: Toolpath, a: int, b: int, wound: tuple) -> str:
+    """Warning for the points [a, b) planned as min-rotation: ``wound`` (joint, sentence) says how
+    the stiffest γ winds a joint past its range there."""
+    return (f"{toolpath.where(a)} to {toolpath.where(b - 1)}: the stiffest γ winds J{wound[0] + 1} past its range "
+            f"whichever way it is planned ({wound[1]}); used min-rotation there")
+
+
 def _flat_warning(toolpath: Toolpath, flat_runs) -> str:
     """Warning for the runs [a, b) where γ does not change the arm's pose (H the same for every γ)."""
     pts = sum(b - a for a, b in flat_runs)

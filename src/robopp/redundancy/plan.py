@@ -13,8 +13,9 @@ import numpy as np
 from robopp.errors import ReachError, RobotppError, StepBoundError
 from robopp.limits import DEFAULT_LIMITS, Limits
 from robopp.redundancy.dp import _MAX_SHIFT, _STIFFNESS, ROTATION_COST, SMOOTHNESS, _sample_points, _solve_run
-from robopp.redundancy.messages import (_death_reason, _fine_error, _fixed_text, _flat_warning, _listing,
-                                        _margin_warnings, _operation_name, _reason, _reconfiguration, _swing_warnings)
+from robopp.redundancy.messages import (_death_reason, _fine_error, _fixed_text, _flat_warning,
+                                        _least_turning_warning, _listing, _margin_warnings, _operation_name, _reason,
+                                        _reconfiguration, _swing_warnings)
 from robopp.redundancy.problem import (TcpPoses, _evaluate, _make_problem, _moves, _rapid_excess,
                                        _stiffness_index, feed_directions)
 from robopp.redundancy.repair import _fewer_turns, _fine_repaired
@@ -386,6 +387,8 @@ def _plan_chain(prob, toolpath, plan: _Plan, sample_spacing, sample_angle, *, re
         if failure is not None and failure[0] != "rapid":
             raise _fine_error(prob, toolpath, a, qm, failure, plan.gamma, plan.bpos, kw["objective"])
         plan.warnings += _swing_warnings(prob, toolpath, qm, a, swings)
+        if res.wound is not None:
+            plan.warnings.append(_least_turning_warning(toolpath, a, b, res.wound))
         if k > 0 and (prefer != chosen or (why is not None and np.any(
                 np.abs(qm[0] - q_prev) > prob.pair_bound[a - 1] + 1e-9))):
             plan.warnings.append(_reconfiguration(prob, toolpath, a, q_prev, qm[0], prefer, chosen,

@@ -11,7 +11,7 @@ from dataclasses import replace
 import numpy as np
 
 from robopp.errors import ReachError
-from robopp.redundancy.dp import _solve_run
+from robopp.redundancy.dp import _MAX_SHIFT, _STIFFNESS, ROTATION_COST, SMOOTHNESS, _solve_run
 from robopp.redundancy.problem import _evaluate, _Problem
 from robopp.redundancy.turns import _fine, _in_one_turn
 from robopp.robot.kinematics import wrap_angle
@@ -114,7 +114,8 @@ def _fewer_turns(prob: _Problem, chosen: int, toolpath, moves, k: int, end: int,
     "turns" failure, or swings at rapids): its repairs on branch position ``chosen``
     (:func:`_unwound`); where they leave it winding, the first other branch position whose plan,
     with the same repairs, does not (a wrist that spins a whole turn in a rapid is often more than
-    via points can keep on the line; ``current`` stands when none does).
+    via points can keep on the line; ``current`` stands when none does). A stiffness plan still
+    refused for winding a joint past its range is planned as min-rotation (:func:`_least_turning`).
 
     ``current`` and the return value: (run result, γ of its points, poses, failure, swings), and
     the return value the branch position last.
@@ -123,22 +124,61 @@ def _fewer_turns(prob: _Problem, chosen: int, toolpath, moves, k: int, end: int,
     out = _unwound(prob, chosen, toolpath, moves, k, end, spacing, angle, q_prev, current, **run)
     if not _winds(out[3], out[4]):
         return out
+    other = _other_branch(prob, chosen, toolpath, moves, k, end, spacing, angle, q_prev, **run)
+    if other is not None:
+        return other
+    if out[3] is not None and out[3][0] == "turns" and kw["objective"] in _STIFFNESS:
+        least = _least_turning(prob, out[5], toolpath, moves, k, end, spacing, angle, q_prev, start_gamma=start_gamma,
+                               **kw)
+        if least is not None:
+            least[0].wound = out[3][1]
+            return least
+    return out
+
+
+def _other_branch(prob: _Problem, chosen: int, toolpath, moves, k: int, end: int, spacing: float, angle: float,
+                  q_prev, *, start_gamma, lam, mu, **kw):
+    """The moves [k, end) on the first other branch position than ``chosen`` whose plan, with the
+    repairs of :func:`_unwound`, passes with no swing (rapids may still need via points): what
+    :func:`_fewer_turns` returns, or None."""
     a = moves[k][0]
     for pos in (p for p in range(len(prob.branches)) if p != chosen):
         try:
             retry = _solve_run(replace(prob, branches=prob.branches[[pos]]), toolpath, moves, k, end, spacing, angle,
-                               refine=False, **run)
+                               refine=False, start_gamma=start_gamma, lam=lam, mu=mu, **kw)
         except ReachError:              # a point infeasible on that branch, or no chain keeps its steps
             continue
         if retry is None or retry.end != end:
             continue
         gam_run = retry.gamma.copy()
-        other = _unwound(prob, pos, toolpath, moves, k, end, spacing, angle, q_prev,
-                         (retry, gam_run, *_fine_repaired(prob, pos, toolpath, moves[k:end], a, gam_run, q_prev,
-                                                          lam=lam, mu=mu, **kw)), **run)
+        fine = _fine_repaired(prob, pos, toolpath, moves[k:end], a, gam_run, q_prev, lam=lam, mu=mu, **kw)
+        other = _unwound(prob, pos, toolpath, moves, k, end, spacing, angle, q_prev, (retry, gam_run, *fine),
+                         start_gamma=start_gamma, lam=lam, mu=mu, **kw)
         if (other[3] is None or other[3][0] == "rapid") and not other[4]:
             return other
-    return out
+    return None
+
+
+def _least_turning(prob: _Problem, chosen: int, toolpath, moves, k: int, end: int, spacing: float, angle: float,
+                   q_prev, *, start_gamma, objective, gamma_step, max_shift, sample_dirs, **kw):
+    """The moves [k, end) planned as ``"min-rotation"`` plans them (its objective and penalties, no
+    bound on γ's step but the joint steps'), on branch position ``chosen`` when it lasts, with the
+    repairs of :func:`_fewer_turns` for that objective: what it returns when its check passes (swings
+    at rapids left to their via points, as for the objective ``"min-rotation"``), else None."""
+    lam, mu = SMOOTHNESS[0], ROTATION_COST[0]
+    least = dict(objective="min-rotation", gamma_step=None, max_shift=_MAX_SHIFT, sample_dirs=None, **kw)
+    try:
+        retry = _solve_run(prob, toolpath, moves, k, end, spacing, angle, refine=False, prefer=chosen,
+                           start_gamma=start_gamma, lam=lam, mu=mu, **least)
+    except ReachError:
+        return None
+    if retry is None or retry.end != end:
+        return None
+    pos, gam_run = retry.branch_pos, retry.gamma.copy()
+    fine = _fine_repaired(prob, pos, toolpath, moves[k:end], moves[k][0], gam_run, q_prev, lam=lam, mu=mu, **least)
+    out = _fewer_turns(prob, pos, toolpath, moves, k, end, spacing, angle, q_prev, (retry, gam_run, *fine),
+                       start_gamma=start_gamma, lam=lam, mu=mu, **least)
+    return out if out[3] is None or out[3][0] == "rapid" else None
 
 
 def _winds(failure, swings) -> bool:
