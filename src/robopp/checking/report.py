@@ -20,6 +20,7 @@ import numpy as np
 
 from robopp.checking.sweeps import JointSweeps
 from robopp.limits import DEFAULT_LIMITS, STEP_TOLERANCE, Limits, step_bound
+from robopp.robot.cell import replaces
 from robopp.toolpath import MotionKind, Toolpath
 
 __all__ = ["CheckRow", "CheckResult", "CheckSummary", "MAX_LISTED", "Locator", "Worst", "DeviationRows", "MarginRows",
@@ -257,18 +258,11 @@ class Worst:
         point ``i`` of the block if it is the worst; ``message(i)``: the text of violation ``i``."""
         if len(score):
             i = int(np.argmin(score) if self.lowest else np.argmax(score))
-            if self.score is None or _worse(score[i], self.score, self.lowest):
+            if self.score is None or replaces(score[i], self.score, lowest=self.lowest):
                 self.score, self.kept = score[i], keep(i)
         found = np.flatnonzero(bad)
         self.messages += [message(int(i)) for i in found[:MAX_LISTED - len(self.messages)]]
         self.count += len(found)
-
-
-def _worse(value, than, lowest: bool) -> bool:
-    """Whether ``value`` is the worst rather than ``than`` found before it, as ``np.argmax`` (argmin) decides."""
-    if math.isnan(than):
-        return False
-    return math.isnan(value) or (value < than if lowest else value > than)
 
 
 class _Range:
@@ -580,7 +574,7 @@ class MarginNotes:
 
         for name, info in incursions_of_measures(margin, wrist, elbow, self.limits).items():
             count, closest, at, _ = self.found.get(name, (0, None, None, info["margin"]))
-            if info["at"] is not None and (closest is None or _worse(info["closest"], closest, lowest=True)):
+            if info["at"] is not None and (closest is None or replaces(info["closest"], closest, lowest=True)):
                 closest, at = info["closest"], offset + info["at"]
             self.found[name] = (count + len(info["points"]), closest, at, info["margin"])
 

@@ -127,10 +127,11 @@ def convert(toolpath: Path, output: Path, fmt: str | None, name: str | None, rep
       robopp convert - --robot kr120r2500pro -o part.src < samples/part.cls
     """
     from robopp.cli.progress import StageProgress
-    from robopp.cli.streams import read_toolpath_input, refuse_companions_on_stdout, write_report, write_stdout
+    from robopp.cli.streams import (parse_toolpath_input, read_toolpath_input, refuse_companions_on_stdout,
+                                    write_report, write_stdout)
     from robopp.emit import get_emitter
     from robopp.front import convert as run_conversion
-    from robopp.pipeline import read_source, toolpath_format
+    from robopp.pipeline import toolpath_format
 
     program_file = None if is_stdio(output) else output
     profile = load_robot(kwargs["robot"], cell_frame(kwargs), kwargs["tool"], output=program_file, fmt=fmt)
@@ -143,8 +144,7 @@ def convert(toolpath: Path, output: Path, fmt: str | None, name: str | None, rep
     refuse_idle_conversion_options(kwargs, profile, source.source, {toolpath_format(source.source, source.text)})
     options = options_from(kwargs)
     with StageProgress(Path(source.source).name) as progress:
-        parsed, parse_warnings = read_source(source.text, source=source.source, options=options, progress=progress)
-        source = source._replace(text="")       # let the text go: a long file is not held while it converts
+        parsed, parse_warnings, source = parse_toolpath_input(source, options, progress)
         done = run_conversion(parsed, profile, program_file, format=suffix,
                               name=program_name_for(name, program_file, source), options=options,
                               created=source.created, gamma_map=plot is not None, force=force, progress=progress,

@@ -51,9 +51,10 @@ def post(toolpath: Path, output: Path | None, fmt: str | None, name: str | None,
       robopp post part.nc --robot lrmate200ic -o PART.LS
     """
     from robopp.cli.progress import StageProgress
-    from robopp.cli.streams import read_toolpath_input, refuse_companions_on_stdout, write_report, write_stdout
+    from robopp.cli.streams import (parse_toolpath_input, read_toolpath_input, refuse_companions_on_stdout,
+                                    write_report, write_stdout)
     from robopp.emit import get_emitter, write_program
-    from robopp.pipeline import convert_toolpath, read_source, toolpath_format
+    from robopp.pipeline import convert_toolpath, toolpath_format
 
     output = None if is_stdio(output) else output           # -o - is stdout, as no -o
     profile = load_robot(kwargs["robot"], cell_frame(kwargs), kwargs["tool"], output=output, fmt=fmt)
@@ -68,8 +69,7 @@ def post(toolpath: Path, output: Path | None, fmt: str | None, name: str | None,
                                    {toolpath_format(source.source, source.text)})
     options = options_from(kwargs)
     with StageProgress(Path(source.source).name) as progress:
-        parsed, parse_warnings = read_source(source.text, source=source.source, options=options, progress=progress)
-        source = source._replace(text="")       # let the text go: a long file is not held while it converts
+        parsed, parse_warnings, source = parse_toolpath_input(source, options, progress)
         result = convert_toolpath(parsed, profile, name=program_name_for(name, output, source), suffix=suffix,
                                   options=options, created=source.created, gamma_map=plot is not None,
                                   parse_warnings=parse_warnings, progress=progress, compare_fixed=report is not None)

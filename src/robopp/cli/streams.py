@@ -18,7 +18,7 @@ import click
 from robopp.errors import RobotppError
 
 __all__ = ["STDIO", "STDIN_SOURCE", "ToolpathInput", "data_input", "input_name", "is_stdio", "read_toolpath_input",
-           "refuse_companions_on_stdout", "refuse_shared_stdin", "write_report", "write_stdout", "write_text_stdout"]
+           "parse_toolpath_input", "refuse_companions_on_stdout", "refuse_shared_stdin", "write_report", "write_stdout", "write_text_stdout"]
 
 #: The name of stdin or stdout where a file name goes.
 STDIO = "-"
@@ -111,6 +111,16 @@ def read_toolpath_input(path: Path, *, source_name: str | None = None, example: 
     redirected = _stdin_file(_stdin_fd())
     source = source_name or (str(redirected) if redirected is not None else STDIN_SOURCE)
     return ToolpathInput(text, source, source != STDIN_SOURCE, input_date(fd=_stdin_fd()))
+
+
+def parse_toolpath_input(source: ToolpathInput, options, progress):
+    """The toolpath of ``source`` and its reader's warnings (:func:`robopp.pipeline.read_source`),
+    and ``source`` without its text: a caller that takes that in place of ``source`` converts a long
+    file without holding its text (~60 bytes a point)."""
+    from robopp.pipeline import read_source
+
+    toolpath, parse_warnings = read_source(source.text, source=source.source, options=options, progress=progress)
+    return toolpath, parse_warnings, source._replace(text="")
 
 
 def refuse_companions_on_stdout(emitter, suffix: str) -> None:

@@ -13,7 +13,7 @@ from robopp.errors import ReachError, RobotppError, StepBoundError
 from robopp.limits import DEFAULT_LIMITS, Limits
 from robopp.redundancy.problem import (_evaluate, _flange_poses, _Problem, _singularity_angles,
                                        _wrist_distance)
-from robopp.robot.cell import point_blocks
+from robopp.robot.cell import point_blocks, replaces
 from robopp.robot.kinematics import elbow_singularity_measure, wrap_angle, wrist_singularity_measure
 from robopp.toolpath import Toolpath
 
@@ -137,7 +137,7 @@ class _Inside:
         self.points.append(inside)
         if len(value):
             i = int(np.argmin(value))
-            if self.at is None or (not math.isnan(self.closest) and (math.isnan(value[i]) or value[i] < self.closest)):
+            if self.at is None or replaces(value[i], self.closest, lowest=True):
                 self.closest, self.at = float(value[i]), start + i
         return inside
 

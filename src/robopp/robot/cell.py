@@ -4,7 +4,7 @@ Frames (docs/architecture.md): the robot base frame (URDF ``base``), the flange 
 TCP (``T_flange_tcp``, the tool), the workpiece (user) frame ``T_base_workpiece``. Lengths in
 metres, angles in radians. Every function takes stacks of configurations and has no Python loop
 over points (:func:`tcp_positions` loops over blocks of them, for bounded memory: :func:`point_blocks`,
-which the whole-path computations elsewhere share).
+which the whole-path computations elsewhere share, with :func:`replaces` the rule of their tallies).
 
 - :func:`tcp_poses`: ``T_base_tcp = fk(q) @ T_flange_tcp``
 - :func:`tcp_positions`: their translations
@@ -14,12 +14,14 @@ which the whole-path computations elsewhere share).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from robopp.robot.kinematics import fk, jacobian
 from robopp.robot.transforms import invert_transform
 
-__all__ = ["tcp_poses", "tcp_positions", "flange_poses", "jacobian_tcp"]
+__all__ = ["tcp_poses", "tcp_positions", "flange_poses", "jacobian_tcp", "point_blocks", "replaces"]
 
 
 def tcp_poses(kinematics, q, T_flange_tcp: np.ndarray) -> np.ndarray:
@@ -54,6 +56,16 @@ def point_blocks(n: int, unit: int = 1):
     unit; chunks of ``unit`` inside keep their bounds), the last one shorter."""
     block = unit * max(1, POSITION_BLOCK // unit)
     return (slice(start, min(start + block, n)) for start in range(0, n, block))
+
+
+def replaces(value, than, *, lowest: bool = False) -> bool:
+    """Whether ``value``, the largest (``lowest``: smallest) of a later block, takes the place of
+    ``than``, that of the blocks before, where ``np.argmax`` (``np.argmin``) of the whole array
+    would find it: the first NaN wins, and of equal values the first. The tally of a per-point
+    extreme over :func:`point_blocks`."""
+    if math.isnan(than):
+        return False
+    return math.isnan(value) or (value < than if lowest else value > than)
 
 
 def tcp_positions(kinematics, q, T_flange_tcp: np.ndarray) -> np.ndarray:
