@@ -99,9 +99,11 @@ import robopp.rapids as rapids
 from robopp.emit import write_program
 from robopp.robot.profile import load_profile
 from robopp.blas import single_blas_thread
+from robopp.forking import allow_forking
 from robopp._lazy import defer_import
 stages = {"imports": time.perf_counter() - start}
 single_blas_thread()                  # as the command line runs (robopp.cli.console.start_run)
+allow_forking()
 defer_import("matplotlib.pyplot")
 source, robot, objective, out = sys.argv[1:5]
 warnings.simplefilter("ignore")
@@ -192,8 +194,8 @@ def profile_in_process(text: str, robot: str, objective: str, folder: Path, top:
     from robopp.pipeline import ConvertOptions, convert_toolpath, read_toolpath
     from robopp.robot.profile import load_profile
 
-    single_blas_thread()                  # as the command line runs
-    profile = load_profile(robot)
+    single_blas_thread()                  # as the command line runs, but on one core (robopp.forking off):
+    profile = load_profile(robot)         # cProfile sees this process alone
     options = ConvertOptions(objective=objective)
     profiler = cProfile.Profile()
     with warnings.catch_warnings():

@@ -100,16 +100,49 @@ def _recorded() -> tuple[str, dict[str, str]]:
     return first.removeprefix("# recorded with "), dict(reversed(line.split("  ", 1)) for line in lines if line)
 
 
-@pytest.mark.filterwarnings("default")
-def test_every_sample_output_is_byte_identical_to_the_recorded_one(tmp_path):
+def _recorded_here() -> dict[str, str]:
+    """The recorded digests; the test is skipped where the numerics are not those they were recorded with."""
     numbers, recorded = _recorded()
     if numbers != numerics():
         pytest.skip(f"the digests were recorded with {numbers}, this is {numerics()}: regenerate them here "
                     f"(python tests/test_sample_outputs.py) to compare outputs before and after a change")
+    return recorded
+
+
+@pytest.mark.filterwarnings("default")
+def test_every_sample_output_is_byte_identical_to_the_recorded_one(tmp_path):
+    recorded = _recorded_here()
     now = sample_outputs(tmp_path)
     changed = sorted(name for name in set(now) | set(recorded) if now.get(name) != recorded.get(name))
     assert not changed, (f"sample outputs differ from {DIGESTS.name}: {', '.join(changed)} "
                          f"(a deliberate change: python tests/test_sample_outputs.py, and say why in the commit)")
+
+
+@pytest.mark.filterwarnings("default")
+def test_the_outputs_are_the_same_when_the_gamma_search_runs_on_two_cores(tmp_path, monkeypatch):
+    """The samples' γ searches in chunks of 12 samples, the second half of each grid pass in a forked
+    child (:mod:`robopp.forking`, on for the command line): every output as recorded."""
+    from robopp import forking
+    from robopp.redundancy import dp
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("robopp forks on Linux only")
+    recorded = _recorded_here()
+    forks = []
+    fork = os.fork
+
+    def counted_fork():
+        forks.append(1)
+        return fork()
+
+    monkeypatch.setattr(os, "fork", counted_fork)
+    monkeypatch.setattr(dp, "_CHUNK", 256)                 # 4 * (256 // 72) = 12 samples a chunk
+    monkeypatch.setattr(dp, "_FORK_CHUNKS", 2)
+    monkeypatch.setattr(forking, "_allowed", False)        # restored after the test: the command line turns it on
+    now = sample_outputs(tmp_path)
+    changed = sorted(name for name in set(now) | set(recorded) if now.get(name) != recorded.get(name))
+    assert not changed, f"outputs differ when the γ search forks: {', '.join(changed)}"
+    assert len(forks) >= 4, len(forks)                     # the three conversions and post forked
 
 
 if __name__ == "__main__":

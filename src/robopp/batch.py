@@ -322,12 +322,15 @@ _worker_cell: Cell | None = None
 
 
 def _start_worker(robot: str, frame, tool) -> None:
-    """Start a worker process of a batch's pool: one BLAS thread (:mod:`robopp.blas`; the pool is
-    the parallelism) and the robot loaded once, for every file it is given."""
+    """Start a worker process of a batch's pool: one BLAS thread (:mod:`robopp.blas`) and no
+    forked child (:mod:`robopp.forking`; the pool is the parallelism), and the robot loaded once,
+    for every file it is given."""
     from robopp.blas import single_blas_thread
+    from robopp.forking import allow_forking
 
     global _worker_cell
     single_blas_thread()
+    allow_forking(False)
     _worker_cell = load_cell(robot, frame, tool)
 
 

@@ -26,13 +26,16 @@ _quiet = False
 def start_run() -> None:
     """A new run: warnings shown once each, none shown yet, robopp's stage
     lines off (``-v`` turns them on), the libraries' own log at WARNING, one BLAS thread
-    (:mod:`robopp.blas`), and matplotlib.pyplot imported when a plot uses it: toppra imports it
-    for its own plots (~0.2 s), which no command draws (:func:`robopp._lazy.defer_import`)."""
+    (:mod:`robopp.blas`), a second core for a long γ search (:mod:`robopp.forking`), and
+    matplotlib.pyplot imported when a plot uses it: toppra imports it for its own plots (~0.2 s),
+    which no command draws (:func:`robopp._lazy.defer_import`)."""
     from robopp._lazy import defer_import
     from robopp.blas import single_blas_thread
+    from robopp.forking import allow_forking
 
     global _quiet
     single_blas_thread()
+    allow_forking()
     defer_import("matplotlib.pyplot")
     warnings.showwarning = _show_warning
     _shown.clear()

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robopp.errors import StepBoundError
+from robopp.forking import in_two_halves
 from robopp.redundancy.messages import _no_gamma_error
 from robopp.redundancy.problem import (_CHUNK, _evaluate, _joint_move, _Problem, _rapid_excess, tcp_rotation,
                                        tcp_z_axes)
@@ -30,6 +31,7 @@ _CHECKPOINT = 64                             # samples between the scores a ban 
 _SWING = 0.05                                # a rapid whose midpoint is this far [m] out of its corridor is banned
 _MIDPOINT = np.array([0.0, 0.5, 1.0])        # where that first test computes the TCP (fractions of the move)
 _RAPID_BATCH = 20_000                        # candidate joint moves per call of that test
+_FORK_CHUNKS = 4                             # chunks of samples from which a grid pass takes a second core
 
 
 def _shifts(width: int) -> np.ndarray:
@@ -184,42 +186,55 @@ def _grid_pass(prob, idx, grid, step_bound, shifts, twist, allowed, need_H, offs
 
     The cells of sample i are at γ = grid + offset[i]. Returns ok (m, B, G), H (m, B, G)
     [N/m], cost (m, B, G) (the margins', :func:`_feasible`), trans (m-1, B, G, S) bool,
-    q0 (G, B, 6) at the first sample.
+    q0 (G, B, 6) at the first sample. A long run's second half of chunks is computed in a
+    forked child (:func:`robopp.forking.in_two_halves`; the same values).
     """
     m, G, S, B = len(idx), len(grid), len(shifts), len(prob.branches)
     ok_all = np.empty((m, B, G), dtype=bool)
     H_all = np.empty((m, B, G))
     cost_all = np.empty((m, B, G))
     trans = np.zeros((max(m - 1, 0), B, G, S), dtype=bool)
-    q0 = None
-    carry = None
     rows = 4 * max(1, _CHUNK // G)                          # four full IK calls per chunk
-    for s in range(0, m, rows):
-        sl = idx[s:s + rows]
-        q, ok, H, cost = _evaluate(prob, sl, grid[None, :] + offset[s:s + rows, None], need_H, every_pose=False)
-        ok_all[s:s + len(sl)] = np.swapaxes(ok, 1, 2)
-        H_all[s:s + len(sl)] = np.swapaxes(H, 1, 2)
-        cost_all[s:s + len(sl)] = np.swapaxes(cost, 1, 2)
-        if q0 is None:                                        # every pose of the first sample (_pick_branch)
-            q0 = _evaluate(prob, idx[:1], grid[None, :] + offset[:1, None], False)[0][0]
-        if carry is not None:
-            q, ok, first = np.concatenate([carry[0][None], q]), np.concatenate([carry[1][None], ok]), s - 1
-        else:
-            first = s
-        carry = (q[-1], ok[-1])
-        T = len(q) - 1
-        if T <= 0:
-            continue
-        steps = np.arange(first, first + T)
-        active = np.flatnonzero(ok.any(axis=(0, 1)))          # branches feasible somewhere here
-        if len(active) == 0:
-            continue
-        tw_steps = twist[steps]
-        every = len(active) == B
-        good = _chunk_transitions(prob, q if every else q[:, :, active], ok if every else ok[:, :, active],
-                                  step_bound[steps] + 1e-9, tw_steps, shifts, allowed[steps])
-        _ban_swinging_rapids(prob, idx[steps + 1], q, active, good, tw_steps, shifts)
-        trans[first:first + T, active] = good
+
+    def cells(s):
+        return _evaluate(prob, idx[s:s + rows], grid[None, :] + offset[s:s + rows, None], need_H, every_pose=False)
+
+    def chunks(a, b):
+        """Fill the arrays for chunks [a, b) (the chunk before a evaluated again for the steps from it);
+        returns the samples [s0, s1) filled and their rows of the four arrays."""
+        carry = tuple(x[-1:] for x in cells((a - 1) * rows)[:2]) if a > 0 else None
+        for s in range(a * rows, min(b * rows, m), rows):
+            q, ok, H, cost = cells(s)
+            n_s = len(q)
+            ok_all[s:s + n_s] = np.swapaxes(ok, 1, 2)
+            H_all[s:s + n_s] = np.swapaxes(H, 1, 2)
+            cost_all[s:s + n_s] = np.swapaxes(cost, 1, 2)
+            if carry is not None:
+                q, ok, first = np.concatenate([carry[0], q]), np.concatenate([carry[1], ok]), s - 1
+            else:
+                first = s
+            carry = (q[-1:], ok[-1:])
+            T = len(q) - 1
+            if T <= 0:
+                continue
+            steps = np.arange(first, first + T)
+            active = np.flatnonzero(ok.any(axis=(0, 1)))          # branches feasible somewhere here
+            if len(active) == 0:
+                continue
+            tw_steps = twist[steps]
+            every = len(active) == B
+            good = _chunk_transitions(prob, q if every else q[:, :, active], ok if every else ok[:, :, active],
+                                      step_bound[steps] + 1e-9, tw_steps, shifts, allowed[steps])
+            _ban_swinging_rapids(prob, idx[steps + 1], q, active, good, tw_steps, shifts)
+            trans[first:first + T, active] = good
+        s0, s1 = min(a * rows, m), min(b * rows, m)
+        t0 = max(s0 - 1, 0)
+        return s0, s1, ok_all[s0:s1], H_all[s0:s1], cost_all[s0:s1], trans[t0:max(s1 - 1, t0)]
+
+    _, (s0, s1, ok_b, H_b, cost_b, trans_b) = in_two_halves(chunks, -(-m // rows), at_least=_FORK_CHUNKS)
+    ok_all[s0:s1], H_all[s0:s1], cost_all[s0:s1] = ok_b, H_b, cost_b    # the second half's (a child's) here
+    trans[max(s0 - 1, 0):max(s1 - 1, 0)] = trans_b
+    q0 = _evaluate(prob, idx[:1], grid[None, :] + offset[:1, None], False)[0][0]   # every pose of the first sample
     return ok_all, H_all, cost_all, trans, q0
 
 

@@ -1,0 +1,97 @@
+"""A second process for the second half of a long loop of array work: two cores for one conversion.
+
+numpy's per-point work holds the GIL between its loops, so threads do not run it side by side
+(two threads sped the γ search up by 12 %); a forked child does. The child is a copy of this
+process made at the call (``os.fork``: nothing is sent to it), runs ``work`` on its half, sends
+the result back through a pipe and ends without running anything else of this process (no exit
+handlers, no flush of its streams). Each half computes what the one loop would, so the result is
+the same to the bit.
+
+Forking is off for a library caller (the default) and in a batch worker (its pool is the
+parallelism); the command line turns it on (:func:`allow_forking`). Where it is off, on
+platforms without ``fork``, for short loops, or when the child fails, both halves run here, one
+after the other.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import sys
+import warnings
+
+__all__ = ["allow_forking", "forking_allowed", "in_two_halves"]
+
+_allowed = False
+
+
+def allow_forking(allowed: bool = True) -> None:
+    """Let :func:`in_two_halves` run half of its work in a forked child (Linux only)."""
+    global _allowed
+    _allowed = bool(allowed)
+
+
+def forking_allowed() -> bool:
+    """Whether :func:`in_two_halves` forks: allowed, on Linux."""
+    return _allowed and sys.platform.startswith("linux")
+
+
+def _child(write_fd: int, work, a: int, b: int) -> None:
+    """In the forked child: ``work(a, b)`` with its warnings recorded (the parent issues them), the
+    outcome pickled into ``write_fd``; never returns."""
+    try:
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                result = work(a, b)
+            outcome = ("ok", result, [(str(w.message), w.category, w.filename, w.lineno) for w in caught])
+        except BaseException:                   # noqa: BLE001 -- the parent runs the half again and raises
+            outcome = ("failed", None, [])
+        with os.fdopen(write_fd, "wb") as pipe:
+            pickle.dump(outcome, pipe, protocol=pickle.HIGHEST_PROTOCOL)
+    finally:
+        os._exit(0)
+
+
+def in_two_halves(work, n: int, *, at_least: int):
+    """``work(0, h)`` and ``work(h, n)`` (h = n // 2, items of a loop): the second in a forked child
+    when :func:`forking_allowed` and n >= ``at_least``, else here after the first.
+
+    ``work(a, b)`` must give the result of items [a, b) from the state at the call alone (it may
+    write into arrays of this process: a child's writes stay in the child) and return it
+    picklable. The child's warnings are issued here after the first half's, as the one loop
+    would issue them. Returns (first result, second result).
+    """
+    h = n // 2
+    if not forking_allowed() or n < at_least:
+        return work(0, h), work(h, n)
+    read_fd, write_fd = os.pipe()
+    for stream in (sys.stdout, sys.stderr):     # nothing buffered here that the child could also hold
+        if stream is not None:
+            stream.flush()
+    with warnings.catch_warnings():             # 3.12+ warns of fork in a process with threads (BLAS's idle pool)
+        warnings.filterwarnings("ignore", message=r".*use of fork\(\) may lead to deadlocks", category=DeprecationWarning)
+        pid = os.fork()
+    if pid == 0:
+        os.close(read_fd)
+        _child(write_fd, work, h, n)
+    os.close(write_fd)
+    pipe = os.fdopen(read_fd, "rb")
+    try:
+        first = work(0, h)
+        try:
+            status, second, caught = pickle.load(pipe)
+        except (EOFError, pickle.UnpicklingError):      # the child died before it sent (killed, out of memory)
+            status, second, caught = "failed", None, []
+    except BaseException:
+        os.kill(pid, signal.SIGKILL)
+        raise
+    finally:
+        pipe.close()
+        os.waitpid(pid, 0)
+    if status != "ok":
+        return first, work(h, n)
+    for message, category, filename, lineno in caught:
+        warnings.warn_explicit(message, category, filename, lineno)
+    return first, second
