@@ -97,3 +97,24 @@ def test_an_error_in_the_first_half_is_raised_and_the_child_ended(forks):
         forking.in_two_halves(work, 6, at_least=2)
     with pytest.raises(ChildProcessError):         # reaped: no child is left running
         os.waitpid(forks[0], os.WNOHANG)
+
+
+def test_neither_half_forks_again(forks):
+    def work(a, b):
+        return forking.forking_allowed()
+
+    assert forking.in_two_halves(work, 4, at_least=2) == (False, False)
+    assert forking.forking_allowed() and len(forks) == 1
+
+
+@pytest.mark.parametrize("shared", [True, False])
+def test_a_childs_writes_are_seen_here_in_a_result_array(forks, shared):
+    out = forking.result_array((6, 2), shared=shared)
+
+    def work(a, b):
+        out[a:b] = np.arange(a, b)[:, None] + 1.0
+
+    forking.in_two_halves(work, 6, at_least=2)
+    assert forks and np.array_equal(out[:3, 0], [1, 2, 3])
+    assert np.array_equal(out[3:, 0], [4, 5, 6] if shared else [0, 0, 0])
+    assert not forking.result_array((0, 3), shared=True).size

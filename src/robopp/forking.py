@@ -2,10 +2,13 @@
 
 numpy's per-point work holds the GIL between its loops, so threads do not run it side by side
 (two threads sped the γ search up by 12 %); a forked child does. The child is a copy of this
-process made at the call (``os.fork``: nothing is sent to it), runs ``work`` on its half, sends
-the result back through a pipe and ends without running anything else of this process (no exit
-handlers, no flush of its streams). Each half computes what the one loop would, so the result is
-the same to the bit.
+process made at the call (``os.fork``: nothing is sent to it), runs ``work`` on its half, writes
+its arrays into memory shared with this process (:func:`result_array`) and sends anything else
+back through a pipe, and ends without running anything else of this process (no exit handlers,
+no flush of its streams). Each half computes what the one loop would, so the result is the same
+to the bit. robopp uses it for the grid passes of a long γ search (``robopp.redundancy.dp``) and
+for pose evaluations and stiffness of 32 IK calls and more (``robopp.redundancy.problem``: the
+fixed-γ comparison and the point-by-point check of a long path).
 
 Forking is off for a library caller (the default) and in a batch worker (its pool is the
 parallelism); the command line turns it on (:func:`allow_forking`). Where it is off, on
@@ -15,13 +18,16 @@ after the other.
 
 from __future__ import annotations
 
+import mmap
 import os
 import pickle
 import signal
 import sys
 import warnings
 
-__all__ = ["allow_forking", "forking_allowed", "in_two_halves"]
+import numpy as np
+
+__all__ = ["allow_forking", "forking_allowed", "forks", "result_array", "in_two_halves"]
 
 _allowed = False
 
@@ -37,9 +43,26 @@ def forking_allowed() -> bool:
     return _allowed and sys.platform.startswith("linux")
 
 
+def forks(n: int, at_least: int) -> bool:
+    """Whether :func:`in_two_halves` of ``n`` items with ``at_least`` would fork now."""
+    return forking_allowed() and n >= at_least
+
+
+def result_array(shape, dtype=float, *, shared: bool) -> np.ndarray:
+    """A zero-filled array for the results of :func:`in_two_halves`' work: with ``shared``, in an
+    anonymous shared mapping, so that a forked child's writes are this process's (nothing sent
+    back, no copy); else an ordinary one."""
+    if not shared:
+        return np.zeros(shape, dtype)
+    size = int(np.prod(shape, dtype=np.int64)) * np.dtype(dtype).itemsize
+    return np.frombuffer(mmap.mmap(-1, max(size, 1)), dtype=dtype, count=size // np.dtype(dtype).itemsize).reshape(shape)
+
+
 def _child(write_fd: int, work, a: int, b: int) -> None:
-    """In the forked child: ``work(a, b)`` with its warnings recorded (the parent issues them), the
-    outcome pickled into ``write_fd``; never returns."""
+    """In the forked child: ``work(a, b)`` with its warnings recorded (the parent issues them) and
+    no child of its own, the outcome pickled into ``write_fd``; never returns."""
+    global _allowed
+    _allowed = False
     try:
         try:
             with warnings.catch_warnings(record=True) as caught:
@@ -54,14 +77,24 @@ def _child(write_fd: int, work, a: int, b: int) -> None:
         os._exit(0)
 
 
+def _alone(work, a: int, b: int):
+    """``work(a, b)`` here with no child of its own (the two cores are in use)."""
+    global _allowed
+    _allowed = False
+    try:
+        return work(a, b)
+    finally:
+        _allowed = True
+
+
 def in_two_halves(work, n: int, *, at_least: int):
     """``work(0, h)`` and ``work(h, n)`` (h = n // 2, items of a loop): the second in a forked child
     when :func:`forking_allowed` and n >= ``at_least``, else here after the first.
 
-    ``work(a, b)`` must give the result of items [a, b) from the state at the call alone (it may
-    write into arrays of this process: a child's writes stay in the child) and return it
-    picklable. The child's warnings are issued here after the first half's, as the one loop
-    would issue them. Returns (first result, second result).
+    ``work(a, b)`` must give the result of items [a, b) from the state at the call alone and
+    return it picklable; it may write into arrays of this process, whose writes from a child stay
+    in the child unless they are :func:`result_array` (shared); neither half forks again. The child's warnings are issued here after the first
+    half's, as the one loop would issue them. Returns (first result, second result).
     """
     h = n // 2
     if not forking_allowed() or n < at_least:
@@ -79,7 +112,7 @@ def in_two_halves(work, n: int, *, at_least: int):
     os.close(write_fd)
     pipe = os.fdopen(read_fd, "rb")
     try:
-        first = work(0, h)
+        first = _alone(work, 0, h)
         try:
             status, second, caught = pickle.load(pipe)
         except (EOFError, pickle.UnpicklingError):      # the child died before it sent (killed, out of memory)

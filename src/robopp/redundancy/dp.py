@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robopp.errors import StepBoundError
-from robopp.forking import in_two_halves
+from robopp.forking import forks, in_two_halves, result_array
 from robopp.redundancy.messages import _no_gamma_error
 from robopp.redundancy.problem import (_CHUNK, _evaluate, _joint_move, _Problem, _rapid_excess, tcp_rotation,
                                        tcp_z_axes)
@@ -190,18 +190,19 @@ def _grid_pass(prob, idx, grid, step_bound, shifts, twist, allowed, need_H, offs
     forked child (:func:`robopp.forking.in_two_halves`; the same values).
     """
     m, G, S, B = len(idx), len(grid), len(shifts), len(prob.branches)
-    ok_all = np.empty((m, B, G), dtype=bool)
-    H_all = np.empty((m, B, G))
-    cost_all = np.empty((m, B, G))
-    trans = np.zeros((max(m - 1, 0), B, G, S), dtype=bool)
     rows = 4 * max(1, _CHUNK // G)                          # four full IK calls per chunk
+    n_chunks = -(-m // rows)
+    shared = forks(n_chunks, _FORK_CHUNKS)
+    ok_all = result_array((m, B, G), bool, shared=shared)
+    H_all = result_array((m, B, G), shared=shared)
+    cost_all = result_array((m, B, G), shared=shared)
+    trans = result_array((max(m - 1, 0), B, G, S), bool, shared=shared)
 
     def cells(s):
         return _evaluate(prob, idx[s:s + rows], grid[None, :] + offset[s:s + rows, None], need_H, every_pose=False)
 
     def chunks(a, b):
-        """Fill the arrays for chunks [a, b) (the chunk before a evaluated again for the steps from it);
-        returns the samples [s0, s1) filled and their rows of the four arrays."""
+        """Fill the arrays for chunks [a, b) (the chunk before a evaluated again for the steps from it)."""
         carry = tuple(x[-1:] for x in cells((a - 1) * rows)[:2]) if a > 0 else None
         for s in range(a * rows, min(b * rows, m), rows):
             q, ok, H, cost = cells(s)
@@ -227,13 +228,8 @@ def _grid_pass(prob, idx, grid, step_bound, shifts, twist, allowed, need_H, offs
                                       step_bound[steps] + 1e-9, tw_steps, shifts, allowed[steps])
             _ban_swinging_rapids(prob, idx[steps + 1], q, active, good, tw_steps, shifts)
             trans[first:first + T, active] = good
-        s0, s1 = min(a * rows, m), min(b * rows, m)
-        t0 = max(s0 - 1, 0)
-        return s0, s1, ok_all[s0:s1], H_all[s0:s1], cost_all[s0:s1], trans[t0:max(s1 - 1, t0)]
 
-    _, (s0, s1, ok_b, H_b, cost_b, trans_b) = in_two_halves(chunks, -(-m // rows), at_least=_FORK_CHUNKS)
-    ok_all[s0:s1], H_all[s0:s1], cost_all[s0:s1] = ok_b, H_b, cost_b    # the second half's (a child's) here
-    trans[max(s0 - 1, 0):max(s1 - 1, 0)] = trans_b
+    in_two_halves(chunks, n_chunks, at_least=_FORK_CHUNKS)   # the arrays shared with the child that fills half
     q0 = _evaluate(prob, idx[:1], grid[None, :] + offset[:1, None], False)[0][0]   # every pose of the first sample
     return ok_all, H_all, cost_all, trans, q0
 

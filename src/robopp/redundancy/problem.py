@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robopp.forking import forks, in_two_halves, result_array
 from robopp.limits import RAPID_SAMPLES, RAPID_SLACK, Limits, margin_cost, rapid_corridor, step_bound
 from robopp.robot.cell import jacobian_tcp, point_blocks, tcp_positions
 from robopp.robot.kinematics import (REACH_TOL, OPWParameters, _arm_solutions, _joint_from_theta, _wrist_bend,
@@ -25,6 +26,7 @@ from robopp.toolpath import MotionKind, Toolpath
 _X_NEAR_AXIS = math.cos(math.radians(8.0))   # |X·z| above this: the γ = 0 reference is Y
 _TRAVEL_SLACK = 0.05e-3                      # travel [m] a written program's rounding may take off a step's bound
 _CHUNK = 4096                                # poses per IK call (keeps arrays in cache)
+_FORK_CHUNKS = 32                            # IK calls from which an evaluation takes a second core (~0.15 s)
 _RAPID_FRACTIONS = np.linspace(0.0, 1.0, RAPID_SAMPLES + 1)   # where a rapid's joint interpolation is checked
 _WRAP_SPAN = math.radians(420.0)             # joints with this much range wind across turns (robopp.redundancy)
 _FRONT_BRANCHES = (0, 1, 2, 3)               # default: shoulder front (module docstring of kinematics)
@@ -339,10 +341,15 @@ def _stiffness_index(prob: _Problem, q: np.ndarray, r: np.ndarray) -> np.ndarray
     directions r (k, 3) in the base frame (:func:`robopp.stiffness.compliance.translational_feed_stiffness`:
     the translational Jacobian rows only, the process moment neglected as in the milling-stiffness
     paper, Eq. 13), in chunks of :data:`_CHUNK` poses."""
-    out = np.empty(len(q))
-    for s in range(0, len(q), _CHUNK):
-        J_v = jacobian_tcp(prob.kin, q[s:s + _CHUNK], prob.T_ft)[:, :3, :]
-        out[s:s + _CHUNK] = translational_feed_stiffness(J_v, prob.stiffness, r[s:s + _CHUNK])
+    n_chunks = -(-len(q) // _CHUNK)
+    out = result_array(len(q), shared=forks(n_chunks, _FORK_CHUNKS))
+
+    def chunks(a, b):
+        for s in range(a * _CHUNK, min(b * _CHUNK, len(q)), _CHUNK):
+            J_v = jacobian_tcp(prob.kin, q[s:s + _CHUNK], prob.T_ft)[:, :3, :]
+            out[s:s + _CHUNK] = translational_feed_stiffness(J_v, prob.stiffness, r[s:s + _CHUNK])
+
+    in_two_halves(chunks, n_chunks, at_least=_FORK_CHUNKS)    # half of them in a child when long (shared out)
     return out
 
 
@@ -410,21 +417,28 @@ def _evaluate(prob: _Problem, idx: np.ndarray, gam: np.ndarray, need_H: bool, ev
     """
     m, g = gam.shape
     B = len(prob.branches)
-    q = np.empty((m, g, B, 6))
-    ok = np.empty((m, g, B), dtype=bool)
-    cost = np.zeros((m, g, B))
     rows = max(1, _CHUNK // g)
+    n_chunks = -(-m // rows)
+    shared = forks(n_chunks, _FORK_CHUNKS)                  # half of the IK calls in a child when long
+    q = result_array((m, g, B, 6), shared=shared)
+    ok = result_array((m, g, B), bool, shared=shared)
+    cost = result_array((m, g, B), shared=shared)
     staged = not every_pose and isinstance(prob.kin, OPWParameters)
-    for block in point_blocks(m, rows):                     # the frames of a block of whole chunks at once
-        frames = _base_frames(prob, idx[block])
-        for s in range(block.start, block.stop, rows):
-            at = s - block.start
-            T = _flange_poses(prob, idx[s:s + rows], gam[s:s + rows], frames[at:at + rows]).reshape(-1, 4, 4)
-            qs, oks, c = _feasible_poses(prob, T) if staged else _all_poses(prob, T)
-            k = len(qs) // g
-            q[s:s + k] = qs.reshape(k, g, B, 6)
-            ok[s:s + k] = oks.reshape(k, g, B)
-            cost[s:s + k] = c.reshape(k, g, B)
+
+    def chunks(a, b):
+        lo, hi = min(a * rows, m), min(b * rows, m)
+        for block in point_blocks(hi - lo, rows):           # the frames of a block of whole chunks at once
+            frames = _base_frames(prob, idx[lo + block.start:lo + block.stop])
+            for s in range(lo + block.start, lo + block.stop, rows):
+                at = s - lo - block.start
+                T = _flange_poses(prob, idx[s:s + rows], gam[s:s + rows], frames[at:at + rows]).reshape(-1, 4, 4)
+                qs, oks, c = _feasible_poses(prob, T) if staged else _all_poses(prob, T)
+                k = len(qs) // g
+                q[s:s + k] = qs.reshape(k, g, B, 6)
+                ok[s:s + k] = oks.reshape(k, g, B)
+                cost[s:s + k] = c.reshape(k, g, B)
+
+    in_two_halves(chunks, n_chunks, at_least=_FORK_CHUNKS)
     H = np.full((m, g, B), np.nan)
     if need_H and np.any(ok):
         # H is the same on both wrist branches of an arm pose (J4 and J6 turned by pi, J5 negated:
