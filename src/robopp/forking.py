@@ -93,8 +93,9 @@ def in_two_halves(work, n: int, *, at_least: int):
 
     ``work(a, b)`` must give the result of items [a, b) from the state at the call alone and
     return it picklable; it may write into arrays of this process, whose writes from a child stay
-    in the child unless they are :func:`result_array` (shared); neither half forks again. The child's warnings are issued here after the first
-    half's, as the one loop would issue them. Returns (first result, second result).
+    in the child unless they are :func:`result_array` (shared); neither half forks again. The
+    child's warnings are issued here after the first half's, as the one loop would issue them.
+    Returns (first result, second result).
     """
     h = n // 2
     if not forking_allowed() or n < at_least:
