@@ -31,7 +31,7 @@ _CHECKPOINT = 64                             # samples between the scores a ban 
 _SWING = 0.05                                # a rapid whose midpoint is this far [m] out of its corridor is banned
 _MIDPOINT = np.array([0.0, 0.5, 1.0])        # where that first test computes the TCP (fractions of the move)
 _RAPID_BATCH = 20_000                        # candidate joint moves per call of that test
-_FORK_CHUNKS = 4                             # chunks of samples from which a grid pass takes a second core
+_FORK_CHUNKS = 8                             # chunks of samples from which a grid pass takes a second core
 
 
 def _shifts(width: int) -> np.ndarray:
