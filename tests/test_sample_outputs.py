@@ -121,13 +121,13 @@ def test_every_sample_output_is_byte_identical_to_the_recorded_one(tmp_path):
 @pytest.mark.filterwarnings("default")
 def test_the_outputs_are_the_same_when_the_gamma_search_runs_on_two_cores(tmp_path, monkeypatch):
     """The samples' γ searches in chunks of 12 samples, the second half of each grid pass in a forked
-    child (:mod:`robopp.forking`, on for the command line): every output as recorded."""
+    child (:mod:`robopp.forking`, on for the command line): every output as on one core (compared
+    in the run, so on any numpy and SciPy)."""
     from robopp import forking
     from robopp.redundancy import dp
 
     if not sys.platform.startswith("linux"):
         pytest.skip("robopp forks on Linux only")
-    recorded = _recorded_here()
     forks = []
     fork = os.fork
 
@@ -136,11 +136,15 @@ def test_the_outputs_are_the_same_when_the_gamma_search_runs_on_two_cores(tmp_pa
         return fork()
 
     monkeypatch.setattr(os, "fork", counted_fork)
+    monkeypatch.setattr(forking, "_allowed", False)        # restored after the test: the command line turns it on
+    (tmp_path / "one").mkdir()
+    (tmp_path / "two").mkdir()
+    one_core = sample_outputs(tmp_path / "one")            # the samples' searches are too short to fork
+    assert not forks
     monkeypatch.setattr(dp, "_CHUNK", 256)                 # 4 * (256 // 72) = 12 samples a chunk
     monkeypatch.setattr(dp, "_FORK_CHUNKS", 2)
-    monkeypatch.setattr(forking, "_allowed", False)        # restored after the test: the command line turns it on
-    now = sample_outputs(tmp_path)
-    changed = sorted(name for name in set(now) | set(recorded) if now.get(name) != recorded.get(name))
+    two_cores = sample_outputs(tmp_path / "two")
+    changed = sorted(name for name in set(one_core) | set(two_cores) if one_core.get(name) != two_cores.get(name))
     assert not changed, f"outputs differ when the γ search forks: {', '.join(changed)}"
     assert len(forks) >= 4, len(forks)                     # the three conversions and post forked
 
