@@ -49,6 +49,11 @@ def _make_part():
     return module
 
 
+def _gb(maxrss_kb: float) -> float:
+    """GB (10^9 bytes, the unit of the target) of a peak RSS in KiB (``ru_maxrss`` on Linux)."""
+    return maxrss_kb * 1024 / 1e9
+
+
 def raster_cls(n_points: int) -> str:
     """A CLS raster over the sample surface with about ``n_points`` CL points (each pass adds 2 rapids)."""
     part = _make_part()
@@ -120,19 +125,19 @@ def timed(name, function):
 pipeline._plan = timed("poses", pipeline._plan)
 rapids.add_via_points = timed("via points", rapids.add_via_points)
 marks = []
-def peak_mb():
+def peak_mib():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 def progress(stage):
-    marks.append((stage, time.perf_counter(), peak_mb()))
+    marks.append((stage, time.perf_counter(), peak_mib()))
 profile = load_profile(robot)
 options = pipeline.ConvertOptions(objective=objective)
-peaks = {"imports": peak_mb()}
+peaks = {"imports": peak_mib()}
 t = time.perf_counter()
 toolpath = pipeline.read_toolpath(open(source, encoding="ascii").read(), source=source, options=options)
-stages["parse"], peaks["parse"] = time.perf_counter() - t, peak_mb()
+stages["parse"], peaks["parse"] = time.perf_counter() - t, peak_mib()
 result = pipeline.convert_toolpath(toolpath, profile, name="SCALE", suffix=out[out.rfind("."):], options=options,
                                    progress=progress)
-marks.append(("end", time.perf_counter(), peak_mb()))
+marks.append(("end", time.perf_counter(), peak_mib()))
 spans = {name: t1 - t0 for (name, t0, _), (_, t1, _) in zip(marks, marks[1:])}
 peak_after = {name: mb for (name, _, _), (_, _, mb) in zip(marks, marks[1:])}
 peaks["poses"] = peaks["via points"] = peak_after.get("choosing poses", math.nan)
@@ -147,7 +152,7 @@ write_program(result.files, out, profile)
 stages["write"] = time.perf_counter() - t
 stages["total"] = time.perf_counter() - start
 stages["other"] = stages["total"] - sum(v for k, v in stages.items() if k != "total")
-peaks["write"] = peaks["other"] = peaks["total"] = peak_mb()
+peaks["write"] = peaks["other"] = peaks["total"] = peak_mib()
 print(json.dumps({"stages": stages, "peaks": peaks, "points": toolpath.n_points, "programs": len(result.files),
                   "maxrss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))
 """
@@ -249,18 +254,18 @@ def main(argv=None) -> int:
             stiff, fixed = runs["stiffness"], runs["fixed"]
             summary.append((stages[n]["points"], stiff, fixed, floor, cls_path.stat().st_size))
             print(f"{stages[n]['points']:>9,d} points: {stiff['wall_s']:6.1f} s end to end ({fixed['wall_s']:.1f} s "
-                  f"fixed γ), peak {stiff['maxrss_kb'] / 2**20:.2f} GB, numpy read {floor:.2f} s", flush=True)
-        print("\npoints     end to end [s]  fixed γ [s]  stiffness/fixed  numpy read [s]  ratio  peak RSS [MB]  "
+                  f"fixed γ), peak {_gb(stiff['maxrss_kb']):.3f} GB, numpy read {floor:.2f} s", flush=True)
+        print("\npoints     end to end [s]  fixed γ [s]  stiffness/fixed  numpy read [s]  ratio  peak RSS [MiB]  "
               "bytes/point")
         for points, stiff, fixed, floor, _ in summary:
             rss = stiff["maxrss_kb"] * 1024
             print(f"{points:>9,d}  {stiff['wall_s']:14.1f}  {fixed['wall_s']:11.1f}  "
                   f"{stiff['wall_s'] / fixed['wall_s']:15.2f}  {floor:14.2f}  {stiff['wall_s'] / floor:5.1f}  "
-                  f"{rss / 2**20:13.0f}  {rss / points:11.0f}")
+                  f"{rss / 2**20:14.0f}  {rss / points:11.0f}")
         print("\nstages of the stiffness conversion, in process (imports to write; total includes the imports):")
         print(_table(stages))
         print("\npeak RSS of that process at the end of each stage (what streaming must keep flat):")
-        print(_table(stages, "peaks", "[MB]", 0))
+        print(_table(stages, "peaks", "[MiB]", 0))
         for points, stiff, fixed, floor, _ in summary:
             if 90_000 <= points <= 110_000:
                 worst = max((v, k) for k, v in stages_of(stages, points).items() if k != "total")
@@ -270,7 +275,7 @@ def main(argv=None) -> int:
                       f"stage {worst[1]} {worst[0]:.2f} s (<= {TARGETS['stage_s']})")
             if points >= 900_000:
                 print(f"1M targets: {stiff['wall_s']:.0f} s (<= {TARGETS['1M_s']:.0f}), "
-                      f"{stiff['maxrss_kb'] / 2**20:.2f} GB (<= {TARGETS['1M_GB']})")
+                      f"{_gb(stiff['maxrss_kb']):.3f} GB (<= {TARGETS['1M_GB']}; {stiff['maxrss_kb'] / 2**20:.3f} GiB)")
         if args.profile:
             print(f"\ncProfile of a {args.profile:,d}-point conversion (stiffness):")
             print(profile_in_process(raster_cls(args.profile), args.robot, "stiffness", folder))
