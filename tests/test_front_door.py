@@ -116,6 +116,19 @@ def test_convert_plots_need_the_gamma_map(converted, tmp_path):
     assert (tmp_path / "timing.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_a_conversion_without_timing_profiles_writes_the_same_and_cannot_plot_them(converted, tmp_path):
+    root, _, done = converted
+    text = (SAMPLES / "part.cls").read_text(encoding="latin-1")
+    with pytest.warns(robopp.errors.RobotppWarning):
+        lean = robopp.convert(text, robot="mh80", name="PART", source=str(SAMPLES / "part.cls"),
+                              created=input_date(SAMPLES / "part.cls"), timing_profiles=False)
+    assert lean.files == done.files and lean.report == done.report
+    assert lean.result.timing.runs == () and done.result.timing.runs
+    assert np.array_equal(lean.result.timing.segment_time, done.result.timing.segment_time)
+    with pytest.raises(RobotppError, match="timing_profiles=True"):
+        lean.plot_timing(tmp_path / "timing.png")
+
+
 def _sample_toolpath():
     """The sample's CL points, parsed as ``robopp check --against`` parses them."""
     with pytest.warns(robopp.errors.RobotppWarning):

@@ -281,7 +281,7 @@ def convert_job(job: BatchJob, cell: Cell | None = None) -> FileResult:
                                                    options=job.options)       # the text goes once read
             result = convert_toolpath(toolpath, profile, name=item.name, suffix=job.suffix, options=job.options,
                                       created=input_date(item.source), gamma_map=job.plot_format is not None,
-                                      parse_warnings=parse_warnings)
+                                      parse_warnings=parse_warnings, timing_profiles=False)
             image = None if job.plot_format is None else _gamma_map_image(result, job.plot_format)
         except RobotppError as error:
             return FileResult(item, "failed", message=str(error), warnings=_messages(caught),

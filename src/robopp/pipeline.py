@@ -427,12 +427,16 @@ def _checked_program(toolpath: Toolpath, selection, timing, profile, *, name: st
 def convert_toolpath(toolpath: Toolpath, profile, *, name: str, suffix: str,
                      options: ConvertOptions = ConvertOptions(), created: datetime | None = None,
                      gamma_map: bool = False, parse_warnings: tuple[str, ...] = (),
-                     progress: Callable[[str], None] = _no_progress, compare_fixed: bool = True) -> ConvertResult:
+                     progress: Callable[[str], None] = _no_progress, compare_fixed: bool = True,
+                     timing_profiles: bool = True) -> ConvertResult:
     """Choose poses, time the motion and render the program for the controller of ``suffix``.
 
     ``created`` is the date in the program header (see :func:`input_date`); None: the
     emitters' fixed placeholder date. ``gamma_map`` keeps the data for the γ map plot
     (:func:`robopp.redundancy.plot_gamma_map`); it costs time, so only ask for it to plot.
+    ``timing_profiles`` keeps each feed run's toppra profile in the result's timing
+    (``MotionTiming.runs``, for :func:`robopp.timing.plot_timing`; ~110 bytes a point); False lets
+    them go before the program is written (the peak memory of a long path), the rest the same.
     ``parse_warnings`` (the reader's messages) go into the report's ``warnings`` too.
     ``progress`` is called with the name of each stage (:data:`STAGES`) as it starts.
     ``compare_fixed``: plan the path again with γ fixed for the report's ``fixed_gamma`` entry
@@ -475,6 +479,8 @@ def convert_toolpath(toolpath: Toolpath, profile, *, name: str, suffix: str,
         n_cl = toolpath.n_points
         toolpath, selection, via_notes, timing = plan_motion(profile, toolpath, options, gamma_map=gamma_map,
                                                              progress=progress)
+        if not timing_profiles:
+            timing = replace(timing, runs=())
         _log.info("%s: motion timed (cycle %.1f s) after %.1f s; writing the program", toolpath.source,
                   timing.cycle_time, time.perf_counter() - started)
         progress("writing and checking the program")

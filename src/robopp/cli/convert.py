@@ -147,7 +147,8 @@ def convert(toolpath: Path, output: Path, fmt: str | None, name: str | None, rep
         parsed, parse_warnings, source = parse_toolpath_input(source, options, progress)
         done = run_conversion(parsed, profile, program_file, format=suffix,
                               name=program_name_for(name, program_file, source), options=options,
-                              created=source.created, gamma_map=plot is not None, force=force, progress=progress,
+                              created=source.created, gamma_map=plot is not None,
+                              timing_profiles=plot_timing is not None, force=force, progress=progress,
                               parse_warnings=parse_warnings)
     if program_file is None:
         refuse_several_files_on_stdout(done.files, suffix)

@@ -72,7 +72,8 @@ def post(toolpath: Path, output: Path | None, fmt: str | None, name: str | None,
         parsed, parse_warnings, source = parse_toolpath_input(source, options, progress)
         result = convert_toolpath(parsed, profile, name=program_name_for(name, output, source), suffix=suffix,
                                   options=options, created=source.created, gamma_map=plot is not None,
-                                  parse_warnings=parse_warnings, progress=progress, compare_fixed=report is not None)
+                                  parse_warnings=parse_warnings, progress=progress, compare_fixed=report is not None,
+                                  timing_profiles=False)
     write_report(report, result.report)
     if output is not None:
         write_program(result.files, output, profile, force=force)

@@ -111,9 +111,19 @@ class Conversion:
 
     def plot_timing(self, path=None):
         """Draw the TCP speed against the feed [mm/s] and the joint speeds against their limits;
-        ``path`` is written, None: the figure is returned."""
-        from robopp.timing import plot_timing
+        ``path`` is written, None: the figure is returned.
 
+        Raises
+        ------
+        RobotppError
+            The conversion did not keep the timing profiles (``convert(..., timing_profiles=False)``).
+        """
+        from robopp.errors import RobotppError
+        from robopp.timing import plot_timing
+        from robopp.toolpath import MotionKind
+
+        if not self.result.timing.runs and (self.result.toolpath.kind == MotionKind.FEED).any():
+            raise RobotppError("the conversion kept no timing profiles; convert with timing_profiles=True to plot them")
         return plot_timing(self.result.timing, path)
 
 
@@ -136,7 +146,8 @@ def stiffness_line(report: dict) -> str:
 
 def convert(toolpath, robot=None, output=None, *, report=None, format: str | None = None,
             name: str | None = None, source: str | None = None, frame=None, tool=None, options=None,
-            gamma_map: bool = False, created: datetime | None = None, force: bool = False,
+            gamma_map: bool = False, timing_profiles: bool = True, created: datetime | None = None,
+            force: bool = False,
             progress: Callable[[str], None] | None = None, parse_warnings: tuple[str, ...] = (),
             **settings) -> Conversion:
     """Convert a CLS or G-code toolpath into a controller program, as ``robopp convert`` does.
@@ -175,6 +186,9 @@ def convert(toolpath, robot=None, output=None, *, report=None, format: str | Non
         keywords below override its fields.
     gamma_map : bool
         Keep the data of :meth:`Conversion.plot_gamma_map` (costs time).
+    timing_profiles : bool
+        Keep the data of :meth:`Conversion.plot_timing` (each feed run's speed profile: ~110
+        bytes a point, let go before the program is written when False).
     created : datetime, optional
         The date in the program header; default: the toolpath file's modification time (UTC),
         or the emitters' fixed date for text and Toolpath input.
@@ -259,6 +273,7 @@ def convert(toolpath, robot=None, output=None, *, report=None, format: str | Non
         toolpath, parse_warnings = read_source(Path(toolpath).read_text(encoding="latin-1") if given_path else toolpath,
                                                source=source, options=options, **stages)
     result = convert_toolpath(toolpath, profile, name=name, suffix=suffix, options=options, created=created,
-                              gamma_map=gamma_map, parse_warnings=parse_warnings, **stages)
+                              gamma_map=gamma_map, timing_profiles=timing_profiles, parse_warnings=parse_warnings,
+                              **stages)
     return write_outputs(Conversion(result, source, output, suffix, options.objective), report, force=force)
 
