@@ -136,7 +136,7 @@ t = time.perf_counter()
 toolpath = pipeline.read_toolpath(open(source, encoding="ascii").read(), source=source, options=options)
 stages["parse"], peaks["parse"] = time.perf_counter() - t, peak_mib()
 result = pipeline.convert_toolpath(toolpath, profile, name="SCALE", suffix=out[out.rfind("."):], options=options,
-                                   progress=progress)
+                                   progress=progress, timing_profiles=False)   # as robopp convert without a plot
 marks.append(("end", time.perf_counter(), peak_mib()))
 spans = {name: t1 - t0 for (name, t0, _), (_, t1, _) in zip(marks, marks[1:])}
 peak_after = {name: mb for (name, _, _), (_, _, mb) in zip(marks, marks[1:])}
