@@ -41,7 +41,7 @@ def _squares(out):
 
 def test_the_halves_give_the_loop_and_the_second_is_made_in_a_child(forks):
     out = np.zeros(9)
-    (pid_a, first), (pid_b, second) = forking.in_two_halves(_squares(out), 9, at_least=2)
+    (pid_a, first), (pid_b, second) = forking.TwoHalves(9, at_least=2).run(_squares(out))
     assert np.array_equal(np.concatenate([first, second]), np.arange(9) ** 2)
     assert pid_a == os.getpid() and pid_b == forks[0] != os.getpid()
     assert np.array_equal(out[:4], np.arange(4) ** 2) and not out[4:].any()     # the child's writes stay there
@@ -51,7 +51,7 @@ def test_the_halves_give_the_loop_and_the_second_is_made_in_a_child(forks):
 def test_no_child_when_forking_is_off_or_the_loop_is_short(forks, monkeypatch, allowed, n):
     monkeypatch.setattr(forking, "_allowed", allowed)
     out = np.zeros(n)
-    (pid_a, _), (pid_b, _) = forking.in_two_halves(_squares(out), n, at_least=4)
+    (pid_a, _), (pid_b, _) = forking.TwoHalves(n, at_least=4).run(_squares(out))
     assert not forks and pid_a == pid_b == os.getpid()
     assert np.array_equal(out, np.arange(n) ** 2)
 
@@ -64,7 +64,7 @@ def test_the_childs_warnings_come_here_after_the_first_halfs(forks):
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        assert forking.in_two_halves(work, 4, at_least=2) == (2, 2)
+        assert forking.TwoHalves(4, at_least=2).run(work) == (2, 2)
     assert [str(w.message) for w in caught] == ["item 0", "item 1", "item 2", "item 3"] and forks
 
 
@@ -81,7 +81,7 @@ def test_a_half_that_fails_in_the_child_is_made_here(forks, how):
             return lambda: None                    # cannot be pickled
         return list(range(a, b))
 
-    assert forking.in_two_halves(work, 6, at_least=2) == ([0, 1, 2], [3, 4, 5]) and forks
+    assert forking.TwoHalves(6, at_least=2).run(work) == ([0, 1, 2], [3, 4, 5]) and forks
 
 
 def test_an_error_in_the_first_half_is_raised_and_the_child_ended(forks):
@@ -94,7 +94,7 @@ def test_an_error_in_the_first_half_is_raised_and_the_child_ended(forks):
         time.sleep(30)                             # ended by the parent, not waited for
 
     with pytest.raises(ValueError, match="the first half"):
-        forking.in_two_halves(work, 6, at_least=2)
+        forking.TwoHalves(6, at_least=2).run(work)
     with pytest.raises(ChildProcessError):         # reaped: no child is left running
         os.waitpid(forks[0], os.WNOHANG)
 
@@ -103,18 +103,18 @@ def test_neither_half_forks_again(forks):
     def work(a, b):
         return forking.forking_allowed()
 
-    assert forking.in_two_halves(work, 4, at_least=2) == (False, False)
+    assert forking.TwoHalves(4, at_least=2).run(work) == (False, False)
     assert forking.forking_allowed() and len(forks) == 1
 
 
 @pytest.mark.parametrize("shared", [True, False])
-def test_a_childs_writes_are_seen_here_in_a_result_array(forks, shared):
-    out = forking.result_array((6, 2), shared=shared)
+def test_a_childs_writes_are_seen_here_in_an_array_of_the_halves(forks, shared):
+    out = forking.TwoHalves(6, at_least=2).array((6, 2)) if shared else np.zeros((6, 2))
 
     def work(a, b):
         out[a:b] = np.arange(a, b)[:, None] + 1.0
 
-    forking.in_two_halves(work, 6, at_least=2)
+    forking.TwoHalves(6, at_least=2).run(work)
     assert forks and np.array_equal(out[:3, 0], [1, 2, 3])
     assert np.array_equal(out[3:, 0], [4, 5, 6] if shared else [0, 0, 0])
-    assert not forking.result_array((0, 3), shared=True).size
+    assert not forking.TwoHalves(6, at_least=2).array((0, 3)).size

@@ -3,7 +3,7 @@
 numpy's per-point work holds the GIL between its loops, so threads do not run it side by side
 (two threads sped the γ search up by 12 %); a forked child does. The child is a copy of this
 process made at the call (``os.fork``: nothing is sent to it), runs ``work`` on its half, writes
-its arrays into memory shared with this process (:func:`result_array`) and sends anything else
+its arrays into memory shared with this process (:meth:`TwoHalves.array`) and sends anything else
 back through a pipe, and ends without running anything else of this process (no exit handlers,
 no flush of its streams). Each half computes what the one loop would, so the result is the same
 to the bit. robopp uses it for the grid passes of a long γ search (``robopp.redundancy.dp``) and
@@ -27,35 +27,55 @@ import warnings
 
 import numpy as np
 
-__all__ = ["allow_forking", "forking_allowed", "forks", "result_array", "in_two_halves"]
+__all__ = ["allow_forking", "forking_allowed", "TwoHalves"]
 
 _allowed = False
 
 
 def allow_forking(allowed: bool = True) -> None:
-    """Let :func:`in_two_halves` run half of its work in a forked child (Linux only)."""
+    """Let :class:`TwoHalves` run half of a loop in a forked child (Linux only)."""
     global _allowed
     _allowed = bool(allowed)
 
 
 def forking_allowed() -> bool:
-    """Whether :func:`in_two_halves` forks: allowed, on Linux."""
+    """Whether a long :class:`TwoHalves` loop forks: allowed, on Linux."""
     return _allowed and sys.platform.startswith("linux")
 
 
-def forks(n: int, at_least: int) -> bool:
-    """Whether :func:`in_two_halves` of ``n`` items with ``at_least`` would fork now."""
-    return forking_allowed() and n >= at_least
+class TwoHalves:
+    """A loop of ``n`` items run in two halves, ``work(0, h)`` and ``work(h, n)`` (h = n // 2): the
+    second in a forked child when :func:`forking_allowed` and n >= ``at_least``, else here after
+    the first. Decided once, when made, so that the arrays for the results (:meth:`array`) are
+    shared with the child exactly when there is one.
+    """
 
+    def __init__(self, n: int, *, at_least: int):
+        self.n = n
+        self.forks = forking_allowed() and n >= at_least
 
-def result_array(shape, dtype=float, *, shared: bool) -> np.ndarray:
-    """A zero-filled array for the results of :func:`in_two_halves`' work: with ``shared``, in an
-    anonymous shared mapping, so that a forked child's writes are this process's (nothing sent
-    back, no copy); else an ordinary one."""
-    if not shared:
-        return np.zeros(shape, dtype)
-    size = int(np.prod(shape, dtype=np.int64)) * np.dtype(dtype).itemsize
-    return np.frombuffer(mmap.mmap(-1, max(size, 1)), dtype=dtype, count=size // np.dtype(dtype).itemsize).reshape(shape)
+    def array(self, shape, dtype=float) -> np.ndarray:
+        """A zero-filled array for the results of :meth:`run`'s work: in an anonymous shared mapping
+        when the loop forks, so that the child's writes are this process's (nothing sent back, no
+        copy); else an ordinary one."""
+        if not self.forks:
+            return np.zeros(shape, dtype)
+        size = int(np.prod(shape, dtype=np.int64)) * np.dtype(dtype).itemsize
+        return np.frombuffer(mmap.mmap(-1, max(size, 1)), dtype=dtype,
+                             count=size // np.dtype(dtype).itemsize).reshape(shape)
+
+    def run(self, work):
+        """(``work(0, h)``, ``work(h, n)``).
+
+        ``work(a, b)`` must give the result of items [a, b) from the state at the call alone and
+        return it picklable; it may write into arrays of this process, whose writes from a child
+        stay in the child unless they are :meth:`array`'s; neither half forks again. The child's
+        warnings are issued here after the first half's, as the one loop would issue them.
+        """
+        h = self.n // 2
+        if not self.forks:
+            return work(0, h), work(h, self.n)
+        return _forked(work, h, self.n)
 
 
 def _child(write_fd: int, work, a: int, b: int) -> None:
@@ -87,19 +107,8 @@ def _alone(work, a: int, b: int):
         _allowed = True
 
 
-def in_two_halves(work, n: int, *, at_least: int):
-    """``work(0, h)`` and ``work(h, n)`` (h = n // 2, items of a loop): the second in a forked child
-    when :func:`forking_allowed` and n >= ``at_least``, else here after the first.
-
-    ``work(a, b)`` must give the result of items [a, b) from the state at the call alone and
-    return it picklable; it may write into arrays of this process, whose writes from a child stay
-    in the child unless they are :func:`result_array` (shared); neither half forks again. The
-    child's warnings are issued here after the first half's, as the one loop would issue them.
-    Returns (first result, second result).
-    """
-    h = n // 2
-    if not forking_allowed() or n < at_least:
-        return work(0, h), work(h, n)
+def _forked(work, h: int, n: int):
+    """:meth:`TwoHalves.run` with a child for ``work(h, n)``."""
     read_fd, write_fd = os.pipe()
     for stream in (sys.stdout, sys.stderr):     # nothing buffered here that the child could also hold
         if stream is not None:

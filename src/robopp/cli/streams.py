@@ -18,7 +18,8 @@ import click
 from robopp.errors import RobotppError
 
 __all__ = ["STDIO", "STDIN_SOURCE", "ToolpathInput", "data_input", "input_name", "is_stdio", "read_toolpath_input",
-           "parse_toolpath_input", "refuse_companions_on_stdout", "refuse_shared_stdin", "write_report", "write_stdout", "write_text_stdout"]
+           "parse_toolpath_input", "refuse_companions_on_stdout", "refuse_shared_stdin", "write_report", "write_stdout",
+           "write_text_stdout"]
 
 #: The name of stdin or stdout where a file name goes.
 STDIO = "-"

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robopp.errors import StepBoundError
-from robopp.forking import forks, in_two_halves, result_array
+from robopp.forking import TwoHalves
 from robopp.redundancy.messages import _no_gamma_error
 from robopp.redundancy.problem import (_CHUNK, _evaluate, _joint_move, _Problem, _rapid_excess, tcp_rotation,
                                        tcp_z_axes)
@@ -187,16 +187,15 @@ def _grid_pass(prob, idx, grid, step_bound, shifts, twist, allowed, need_H, offs
     The cells of sample i are at γ = grid + offset[i]. Returns ok (m, B, G), H (m, B, G)
     [N/m], cost (m, B, G) (the margins', :func:`_feasible`), trans (m-1, B, G, S) bool,
     q0 (G, B, 6) at the first sample. A long run's second half of chunks is computed in a
-    forked child (:func:`robopp.forking.in_two_halves`; the same values).
+    forked child (:class:`robopp.forking.TwoHalves`; the same values).
     """
     m, G, S, B = len(idx), len(grid), len(shifts), len(prob.branches)
     rows = 4 * max(1, _CHUNK // G)                          # four full IK calls per chunk
-    n_chunks = -(-m // rows)
-    shared = forks(n_chunks, _FORK_CHUNKS)
-    ok_all = result_array((m, B, G), bool, shared=shared)
-    H_all = result_array((m, B, G), shared=shared)
-    cost_all = result_array((m, B, G), shared=shared)
-    trans = result_array((max(m - 1, 0), B, G, S), bool, shared=shared)
+    halves = TwoHalves(-(-m // rows), at_least=_FORK_CHUNKS)
+    ok_all = halves.array((m, B, G), bool)
+    H_all = halves.array((m, B, G))
+    cost_all = halves.array((m, B, G))
+    trans = halves.array((max(m - 1, 0), B, G, S), bool)
 
     def cells(s):
         return _evaluate(prob, idx[s:s + rows], grid[None, :] + offset[s:s + rows, None], need_H, every_pose=False)
@@ -229,7 +228,7 @@ def _grid_pass(prob, idx, grid, step_bound, shifts, twist, allowed, need_H, offs
             _ban_swinging_rapids(prob, idx[steps + 1], q, active, good, tw_steps, shifts)
             trans[first:first + T, active] = good
 
-    in_two_halves(chunks, n_chunks, at_least=_FORK_CHUNKS)   # the arrays shared with the child that fills half
+    halves.run(chunks)                                       # the arrays shared with the child that fills half
     q0 = _evaluate(prob, idx[:1], grid[None, :] + offset[:1, None], False)[0][0]   # every pose of the first sample
     return ok_all, H_all, cost_all, trans, q0
 

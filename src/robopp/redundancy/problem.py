@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robopp.forking import forks, in_two_halves, result_array
+from robopp.forking import TwoHalves
 from robopp.limits import RAPID_SAMPLES, RAPID_SLACK, Limits, margin_cost, rapid_corridor, step_bound
 from robopp.robot.cell import jacobian_tcp, point_blocks, tcp_positions
 from robopp.robot.kinematics import (REACH_TOL, OPWParameters, _arm_solutions, _joint_from_theta, _wrist_bend,
@@ -341,15 +341,15 @@ def _stiffness_index(prob: _Problem, q: np.ndarray, r: np.ndarray) -> np.ndarray
     directions r (k, 3) in the base frame (:func:`robopp.stiffness.compliance.translational_feed_stiffness`:
     the translational Jacobian rows only, the process moment neglected as in the milling-stiffness
     paper, Eq. 13), in chunks of :data:`_CHUNK` poses."""
-    n_chunks = -(-len(q) // _CHUNK)
-    out = result_array(len(q), shared=forks(n_chunks, _FORK_CHUNKS))
+    halves = TwoHalves(-(-len(q) // _CHUNK), at_least=_FORK_CHUNKS)   # half of them in a child when long
+    out = halves.array(len(q))
 
     def chunks(a, b):
         for s in range(a * _CHUNK, min(b * _CHUNK, len(q)), _CHUNK):
             J_v = jacobian_tcp(prob.kin, q[s:s + _CHUNK], prob.T_ft)[:, :3, :]
             out[s:s + _CHUNK] = translational_feed_stiffness(J_v, prob.stiffness, r[s:s + _CHUNK])
 
-    in_two_halves(chunks, n_chunks, at_least=_FORK_CHUNKS)    # half of them in a child when long (shared out)
+    halves.run(chunks)
     return out
 
 
@@ -418,11 +418,10 @@ def _evaluate(prob: _Problem, idx: np.ndarray, gam: np.ndarray, need_H: bool, ev
     m, g = gam.shape
     B = len(prob.branches)
     rows = max(1, _CHUNK // g)
-    n_chunks = -(-m // rows)
-    shared = forks(n_chunks, _FORK_CHUNKS)                  # half of the IK calls in a child when long
-    q = result_array((m, g, B, 6), shared=shared)
-    ok = result_array((m, g, B), bool, shared=shared)
-    cost = result_array((m, g, B), shared=shared)
+    halves = TwoHalves(-(-m // rows), at_least=_FORK_CHUNKS)   # half of the IK calls in a child when long
+    q = halves.array((m, g, B, 6))
+    ok = halves.array((m, g, B), bool)
+    cost = halves.array((m, g, B))
     staged = not every_pose and isinstance(prob.kin, OPWParameters)
 
     def chunks(a, b):
@@ -438,7 +437,7 @@ def _evaluate(prob: _Problem, idx: np.ndarray, gam: np.ndarray, need_H: bool, ev
                 ok[s:s + k] = oks.reshape(k, g, B)
                 cost[s:s + k] = c.reshape(k, g, B)
 
-    in_two_halves(chunks, n_chunks, at_least=_FORK_CHUNKS)
+    halves.run(chunks)
     H = np.full((m, g, B), np.nan)
     if need_H and np.any(ok):
         # H is the same on both wrist branches of an arm pose (J4 and J6 turned by pi, J5 negated:

@@ -76,7 +76,7 @@ def _held_in_one_turn(prob: _Problem, chosen: int, joints, toolpath, moves, k: i
         gam_run = retry.gamma.copy()
         qm, failure, swings = _fine_repaired(replace(held, branches=prob.branches), pos, toolpath,
                                              moves[k:end], a, gam_run, q_prev, lam=lam, mu=mu, **kw)
-        if (failure is None or failure[0] == "rapid") and not swings:
+        if _passes(failure) and not swings:
             return retry, gam_run, qm, failure, swings, pos
     return None
 
@@ -154,7 +154,7 @@ def _other_branch(prob: _Problem, chosen: int, toolpath, moves, k: int, end: int
         fine = _fine_repaired(prob, pos, toolpath, moves[k:end], a, gam_run, q_prev, lam=lam, mu=mu, **kw)
         other = _unwound(prob, pos, toolpath, moves, k, end, spacing, angle, q_prev, (retry, gam_run, *fine),
                          start_gamma=start_gamma, lam=lam, mu=mu, **kw)
-        if (other[3] is None or other[3][0] == "rapid") and not other[4]:
+        if _passes(other[3]) and not other[4]:
             return other
     return None
 
@@ -178,7 +178,12 @@ def _least_turning(prob: _Problem, chosen: int, toolpath, moves, k: int, end: in
     fine = _fine_repaired(prob, pos, toolpath, moves[k:end], moves[k][0], gam_run, q_prev, lam=lam, mu=mu, **least)
     out = _fewer_turns(prob, pos, toolpath, moves, k, end, spacing, angle, q_prev, (retry, gam_run, *fine),
                        start_gamma=start_gamma, lam=lam, mu=mu, **least)
-    return out if out[3] is None or out[3][0] == "rapid" else None
+    return out if _passes(out[3]) else None
+
+
+def _passes(failure) -> bool:
+    """Whether a plan's check passes (a rapid out of its corridor is left to its via points)."""
+    return failure is None or failure[0] == "rapid"
 
 
 def _winds(failure, swings) -> bool:
@@ -202,7 +207,7 @@ def _unwound(prob: _Problem, chosen: int, toolpath, moves, k: int, end: int, spa
                            start_gamma=start_gamma, lam=10 * lam, mu=10 * mu, **kw)
         if retry is not None and retry.end == end:
             q_try, f_try, s_try = _fine(prob, a, b, retry.gamma, np.full(b - a, chosen), q_prev)
-            if (f_try is None or f_try[0] == "rapid") and (failure is not None or len(s_try) < len(swings)):
+            if _passes(f_try) and (failure is not None or len(s_try) < len(swings)):
                 res, gam_run, qm, failure, swings = retry, retry.gamma, q_try, f_try, s_try
     if _winds(failure, swings):
         joints = [j for _, j in swings] if failure is None or failure[0] != "turns" else [failure[1][0]]
