@@ -42,10 +42,11 @@ def test_a_part_out_of_reach_is_placed_where_every_point_is_reachable(lrmate):
     sel = select_poses(with_cell(lrmate, T_base_workpiece=best.T_base_workpiece), tp)
     assert sel.H[tp.kind == MotionKind.FEED].mean() == pytest.approx(best.H_mean, rel=1e-9)   # feed points
     assert best.reach_margin > 0 and best.planned and best.cycle_time > 0
-    # the candidates are sorted by the objective and the frame text reads back as the same frame
+    # the candidates are sorted by the objective and the frame text reads back as the same frame, bit for bit
     assert [p.H_mean for p in found.best] == sorted((p.H_mean for p in found.best), reverse=True)
-    np.testing.assert_allclose(pose_from_xyzwpr([float(v) for v in frame_text(best.T_base_workpiece).split(",")]),
-                               best.T_base_workpiece, atol=2e-3)
+    for p in found.best:
+        assert np.array_equal(pose_from_xyzwpr([float(v) for v in frame_text(p.T_base_workpiece).split(",")]),
+                              p.T_base_workpiece)
     # the grid shows a clear region, and the part stays above the robot's foot
     assert found.clear.max() == 1.0
     p = tp.p @ best.T_base_workpiece[:3, :3].T + best.T_base_workpiece[:3, 3]
@@ -72,3 +73,10 @@ def test_a_part_no_frame_can_hold_is_refused_with_a_reason(lrmate):
     big = Toolpath(tp.p * 40.0, tp.axis, tp.kind, tp.feed, tp.source_line, tp.operation, tp.operations, tp.source)
     with pytest.raises(ReachError, match="no workpiece frame found"):
         place(lrmate, big)
+
+
+def test_a_frame_is_printed_to_the_decimals_it_has():
+    from robopp.placement import numbers_text
+
+    assert numbers_text([611.1000000000001, -0.0, -1e-13, 1500.25, -67.5, 0.1234567]) == \
+        "611.1,0.0,0.0,1500.25,-67.5,0.123457"

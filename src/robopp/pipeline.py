@@ -525,13 +525,13 @@ def _xyzwpr(T) -> list[float]:
 def _auto_frame(profile, toolpath: Toolpath, options: ConvertOptions):
     """``--frame auto``: the profile in the best frame :func:`robopp.placement.place` finds, and
     the report entry of the candidates (frame, reach margin, min/mean H, cycle time)."""
-    from robopp.placement import place
+    from robopp.placement import frame_text, place
     from robopp.robot.profile import with_cell
 
     objective = options.objective if options.objective in ("stiffness", "stiffness-min") else "stiffness"
     found = place(profile, toolpath, objective=objective, limits=options.limits, stiff_dir=options.stiff_dir,
                   options=options).best
-    _log.info("%s: placed at --frame %s", toolpath.source, ",".join(f"{v:.1f}" for v in found[0].frame))
+    _log.info("%s: placed at --frame %s", toolpath.source, frame_text(found[0].T_base_workpiece))
     entry = {"objective": objective, "candidates": [placement_row(p) for p in found]}
     return with_cell(profile, T_base_workpiece=found[0].T_base_workpiece), entry
 

@@ -35,7 +35,7 @@ from robopp.errors import ReachError, RobotppError
 from robopp.limits import DEFAULT_LIMITS, Limits
 from robopp.toolpath import Toolpath
 
-__all__ = ["Placement", "PlacementSearch", "place", "frame_text", "plot_placement"]
+__all__ = ["Placement", "PlacementSearch", "place", "frame_text", "numbers_text", "plot_placement"]
 
 logger = logging.getLogger(__name__)
 logger.addHandler(logging.NullHandler())
@@ -88,27 +88,37 @@ class Placement:
 
 
 def frame_text(T_base_workpiece) -> str:
-    """``X,Y,Z,RX,RY,RZ`` [mm, deg] of a frame, to one decimal (``--frame`` reads it back)."""
+    """``X,Y,Z,RX,RY,RZ`` [mm, deg] of a frame, as ``--frame`` reads it: to one decimal, more
+    where the frame has them (a cell given with more), so that it reads back as that frame."""
     from robopp.robot.transforms import xyzwpr_from_pose
 
-    return ",".join(f"{v:.1f}" for v in xyzwpr_from_pose(T_base_workpiece)) .replace("-0.0", "0.0")
+    return numbers_text(xyzwpr_from_pose(T_base_workpiece))
 
 
-def _rotation(rx, ry, rz) -> np.ndarray:
-    """R = Rz(rz) Ry(ry) Rx(rx) [rad] (fixed-axis XYZ, docs/architecture.md, Frames)."""
-    cx, sx, cy, sy, cz, sz = math.cos(rx), math.sin(rx), math.cos(ry), math.sin(ry), math.cos(rz), math.sin(rz)
-    Rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    Ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    Rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    return Rz @ Ry @ Rx
+def numbers_text(values) -> str:
+    """The numbers ``values`` comma-separated, each to the fewest decimals (at least one, at most
+    six) that keep it within 1e-9 of its value; no ``-0.0``."""
+    def text(v: float) -> str:
+        for places in range(1, 7):
+            out = f"{v:.{places}f}"
+            if abs(float(out) - v) <= 1e-9:
+                break
+        return "0.0" if float(out) == 0.0 else out
+
+    return ",".join(text(float(v)) for v in values)
 
 
 def _frame(centre, rho, z, rx, ry, rz) -> np.ndarray:
-    """T_base_workpiece putting the part's ``centre`` (workpiece frame) at (rho, 0, z) [m] in the base frame."""
-    T = np.eye(4)
-    T[:3, :3] = _rotation(rx, ry, rz)
-    T[:3, 3] = np.array([rho, 0.0, z]) - T[:3, :3] @ centre
-    return T
+    """T_base_workpiece putting the part's ``centre`` (workpiece frame) at (rho, 0, z) [m] in the base
+    frame, to the tenth of a mm and degree: the frame exactly as ``--frame`` reads its text
+    (:func:`frame_text`), so that the frame printed is the frame planned."""
+    from robopp.robot.transforms import pose_from_xyzwpr
+
+    angles = [round(math.degrees(a), 1) for a in (rx, ry, rz)]
+    R = pose_from_xyzwpr([0.0, 0.0, 0.0, *angles])[:3, :3]
+    origin = np.round(1e3 * (np.array([rho, 0.0, z]) - R @ centre), 1)
+    rounded = pose_from_xyzwpr([*origin, *angles])
+    return pose_from_xyzwpr([float(v) for v in frame_text(rounded).split(",")])   # its angles as printed
 
 
 def _subsample(toolpath: Toolpath, count: int) -> np.ndarray:

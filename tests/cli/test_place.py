@@ -25,21 +25,28 @@ def far_part(path, offset_mm=700.0):
     return path
 
 
-def test_frame_auto_converts_a_far_part_and_check_passes_with_the_reported_frame(tmp_path):
+def test_frame_auto_converts_a_far_part_and_check_passes_with_the_printed_frame(tmp_path):
     part = far_part(tmp_path / "far.cls")
     refused = run(["convert", part, "--robot", "lrmate200ic", "-o", tmp_path / "x.ls"])
     assert refused.exit_code == 2
     assert "beyond the reach of lrmate200ic" in refused.output and "robopp place far.cls" in refused.output
     report = tmp_path / "far.json"
-    result = run(["convert", part, "--robot", "lrmate200ic", "--frame", "auto", "-o", tmp_path / "far.ls",
+    (tmp_path / "auto").mkdir()
+    result = run(["convert", part, "--robot", "lrmate200ic", "--frame", "auto", "-o", tmp_path / "auto" / "far.ls",
                   "--report", report])
     assert result.exit_code == 0, result.output
     r = json.loads(report.read_text())
-    frame = ",".join(f"{v:.6f}" for v in r["frame"])
     assert r["placement"]["candidates"][0]["frame"] == [round(v, 3) for v in r["frame"]]
-    assert f"placed at --frame" in result.output
-    check = run(["check", tmp_path / "FAR.LS", "--against", part, "--robot", "lrmate200ic", "--frame", frame])
+    # the frame printed is the frame planned, to the bit: the controller's user frame typed from it,
+    # `robopp check` and a conversion given it all see the same cell
+    frame = result.output.split("placed at --frame ")[1].split()[0]
+    check = run(["check", tmp_path / "auto" / "FAR.LS", "--against", part, "--robot", "lrmate200ic",
+                 "--frame", frame, "--position-tol", "0.001"])
     assert check.exit_code == 0, check.output
+    (tmp_path / "given").mkdir()
+    given = run(["convert", part, "--robot", "lrmate200ic", "--frame", frame, "-o", tmp_path / "given" / "far.ls"])
+    assert given.exit_code == 0, given.output
+    assert (tmp_path / "given" / "FAR.LS").read_text() == (tmp_path / "auto" / "FAR.LS").read_text()
 
 
 def test_frame_auto_is_not_less_stiff_than_the_default_cell(tmp_path, samples_dir):

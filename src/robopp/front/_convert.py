@@ -77,7 +77,9 @@ class Conversion:
         r = self.report
         lines = []
         if "placement" in r:
-            lines.append(f"{self.source}: placed at --frame {','.join(f'{v:.1f}' for v in r['frame'])}")
+            from robopp.placement import numbers_text
+
+            lines.append(f"{self.source}: placed at --frame {numbers_text(r['frame'])}")
         where = self.output if self.output is not None else (target or r["program"])
         programs = get_emitter(self.suffix).program_names(self.files)
         lines.append(f"{where}: {r['points']} points, {len(programs)} program(s), "
