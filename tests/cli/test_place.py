@@ -94,7 +94,11 @@ def test_frame_auto_on_post_and_batch(tmp_path, samples_dir):
     post = run(["post", part, "--robot", "lrmate200ic", "--frame", "auto", "-o", tmp_path / "post.ls",
                 "--report", tmp_path / "post.json"])
     assert post.exit_code == 0, post.output
-    assert "placement" in json.loads((tmp_path / "post.json").read_text())
+    report = json.loads((tmp_path / "post.json").read_text())
+    assert "placement" in report
+    # the CAM hook says where it put the part (the cell's user frame to set), as convert does
+    assert f"far.cls: placed at --frame {','.join(f'{v:.1f}' for v in report['frame'])}".replace("-0.0", "0.0") \
+        in post.stderr
     batch = run(["batch", tmp_path / "in", "-o", tmp_path / "out", "--robot", "lrmate200ic", "--frame", "auto",
                  "--jobs", "1"])
     assert batch.exit_code == 0, batch.output

@@ -84,5 +84,9 @@ def post(toolpath: Path, output: Path | None, fmt: str | None, name: str | None,
 
         plot_gamma_map(result.selection, result.toolpath, plot)
     r = result.report
+    if "placement" in r:
+        from robopp.front._convert import placement_line
+
+        click.echo(placement_line(source.source, r), err=True)
     click.echo(f"{output or '<stdout>'}: {r['points']} points, {len(emitter.program_names(result.files))} program(s), "
                f"cycle time {r['cycle_time_s']:.1f} s", err=True)

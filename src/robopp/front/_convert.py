@@ -10,7 +10,7 @@ from pathlib import Path
 
 from robopp.front._inputs import input_dates, is_path, program_suffix, robot_profile, write_outputs
 
-__all__ = ["Conversion", "convert", "stiffness_line"]
+__all__ = ["Conversion", "convert", "placement_line", "stiffness_line"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,9 +77,7 @@ class Conversion:
         r = self.report
         lines = []
         if "placement" in r:
-            from robopp.placement import numbers_text
-
-            lines.append(f"{self.source}: placed at --frame {numbers_text(r['frame'])}")
+            lines.append(placement_line(self.source, r))
         where = self.output if self.output is not None else (target or r["program"])
         programs = get_emitter(self.suffix).program_names(self.files)
         lines.append(f"{where}: {r['points']} points, {len(programs)} program(s), "
@@ -127,6 +125,14 @@ class Conversion:
         if not self.result.timing.runs and (self.result.toolpath.kind == MotionKind.FEED).any():
             raise RobotppError("the conversion kept no timing profiles; convert with timing_profiles=True to plot them")
         return plot_timing(self.result.timing, path)
+
+
+def placement_line(source: str, report: dict) -> str:
+    """``part.cls: placed at --frame 242.6,0.0,-162.2,0.0,0.0,-90.0``: the frame ``--frame auto``
+    found, from a conversion report, as ``--frame`` reads it back (the frame planned, to the bit)."""
+    from robopp.placement import numbers_text
+
+    return f"{source}: placed at --frame {numbers_text(report['frame'])}"
 
 
 def stiffness_line(report: dict) -> str:
