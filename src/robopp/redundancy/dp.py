@@ -197,12 +197,13 @@ def _grid_pass(prob, idx, grid, step_bound, shifts, twist, allowed, need_H, offs
     cost_all = halves.array((m, B, G))
     trans = halves.array((max(m - 1, 0), B, G, S), bool)
 
-    def cells(s):
-        return _evaluate(prob, idx[s:s + rows], grid[None, :] + offset[s:s + rows, None], need_H, every_pose=False)
+    def cells(s, with_H=need_H):
+        return _evaluate(prob, idx[s:s + rows], grid[None, :] + offset[s:s + rows, None], with_H, every_pose=False)
 
     def chunks(a, b):
-        """Fill the arrays for chunks [a, b) (the chunk before a evaluated again for the steps from it)."""
-        carry = tuple(x[-1:] for x in cells((a - 1) * rows)[:2]) if a > 0 else None
+        """Fill the arrays for chunks [a, b) (the chunk before a evaluated again, its poses alone, for
+        the steps from it)."""
+        carry = tuple(x[-1:] for x in cells((a - 1) * rows, with_H=False)[:2]) if a > 0 else None
         for s in range(a * rows, min(b * rows, m), rows):
             q, ok, H, cost = cells(s)
             n_s = len(q)
